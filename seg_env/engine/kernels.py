@@ -1,0 +1,380 @@
+"""Numba kernels of one lattice: the sub-step (fall, move, collide), the settle loop, the lift
+and the pour. Plain functions over arrays, so a ``prange`` loop over lattices can call them.
+
+Arrays of one lattice (see :mod:`seg_env.engine.state`):
+
+- ``owner`` : (H, W) int32, particle id per cell, VOID (-1) or WALL (-2);
+- ``stamp`` : (H, W) int64, scratch: the sub-step number in which a cell was claimed;
+- ``centre`` : (N, 2) int32, grid (row, col) of each particle's centre, row -1 if not placed;
+- ``kind`` : (N,) int32, shape-table index (species id - 1);
+- ``vdir`` : (N,) int32, velocity direction: 0..5 lattice directions, REST (6) or FALL (7);
+- ``speed`` : (N,) int32, cells of flight (see docs/model.md);
+- ``rng`` : (1,) uint64, the lattice's SplitMix64 state;
+- ``counters`` : (3,) int64, [cycle, sub-step stamp, sub-steps in all].
+
+Shape tables (``cells``, ``ncells``, ``lead``, ``nlead``, ``trail``, ``ntrail``, ``extent``,
+``mass``) are described in :mod:`seg_env.engine.templates`.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from seg_env.engine.rng import rand_below, rand_unit
+
+VOID = -1
+WALL = -2
+E, NE, NW, W, SW, SE, REST, FALL = 0, 1, 2, 3, 4, 5, 6, 7
+SQRT3_HALF = math.sqrt(3.0) / 2.0
+THIRD_PI = math.pi / 3.0
+ON_LATTICE_TOL = 1e-6  # |rebound angle - lattice angle| / 60 degrees below which it is on-lattice
+
+
+@njit(cache=True, inline="always")
+def edge_vacant(owner, r, c, par, t, d, lead, nlead):
+    """True when every cell a move of direction ``d`` enters is VOID."""
+    for k in range(nlead[t, par, d]):
+        if owner[r + lead[t, par, d, k, 0], c + lead[t, par, d, k, 1]] != VOID:
+            return False
+    return True
+
+
+@njit(cache=True, inline="always")
+def edge_unclaimed(stamp, now, r, c, par, t, d, lead, nlead):
+    """True when no cell a move of direction ``d`` enters was claimed in this sub-step."""
+    for k in range(nlead[t, par, d]):
+        if stamp[r + lead[t, par, d, k, 0], c + lead[t, par, d, k, 1]] == now:
+            return False
+    return True
+
+
+@njit(cache=True)
+def rebound_direction(ideal_turns, rng):
+    """Rebound direction around the ideal one, ``ideal_turns`` in units of 60 degrees.
+
+    On the lattice: the ideal direction with probability 1/2, each neighbouring one 1/4.
+    Off the lattice: the two adjacent lattice directions, 1/2 each.
+    """
+    t = ideal_turns % 6.0
+    k0 = int(math.floor(t))
+    frac = t - k0
+    if frac < ON_LATTICE_TOL or frac > 1.0 - ON_LATTICE_TOL:
+        k = (k0 + (1 if frac > 0.5 else 0)) % 6
+        u = rand_below(rng, 4)
+        if u < 2:
+            return k
+        if u == 2:
+            return (k + 1) % 6
+        return (k + 5) % 6
+    if rand_below(rng, 2) == 0:
+        return k0 % 6
+    return (k0 + 1) % 6
+
+
+@njit(cache=True)
+def collide(p, d, owner, centre, kind, vdir, speed, rng, lead, nlead, ncells, mass,
+            restitution, friction):  # fmt: skip
+    """Velocity change of particle ``p`` whose move ``d`` (a direction or FALL) is blocked.
+
+    Speed: ``floor(speed * restitution * min(m_self, m_other) / m_self)`` where ``m_other`` is
+    the heaviest particle among the blocking cells (a wall is infinitely heavy). A speed of 0,
+    or the friction branch (probability ``friction``), brings the particle to rest. Otherwise
+    the direction rebounds (see :func:`rebound_direction`) off the contact normal: the mean
+    offset of the blocking cells from the centre.
+    """
+    r = centre[p, 0]
+    c = centre[p, 1]
+    par = r & 1
+    t = kind[p]
+    m_self = mass[t]
+    m_other = 0.0
+    wall = False
+    sum_x2 = 0  # doubled physical x offsets of the blocking cells
+    sum_y = 0  # row offsets of the blocking cells
+    first = SW if d == FALL else d
+    last = SE if d == FALL else d
+    for e in range(first, last + 1):
+        for k in range(nlead[t, par, e]):
+            dr = lead[t, par, e, k, 0]
+            dc = lead[t, par, e, k, 1]
+            o = owner[r + dr, c + dc]
+            if o == VOID:
+                continue
+            if o == WALL:
+                wall = True
+            elif mass[kind[o]] > m_other:
+                m_other = mass[kind[o]]
+            sum_x2 += 2 * dc + ((r + dr) & 1) - par
+            sum_y += dr
+    m_min = m_self if (wall or m_other >= m_self) else m_other
+    new_speed = int(math.floor(speed[p] * restitution * m_min / m_self))
+    if new_speed <= 0 or rand_unit(rng) < friction:
+        vdir[p] = REST
+        speed[p] = 0
+        return
+    incoming = 4.5 if d == FALL else float(d)  # straight down is 270 degrees
+    if ncells[t] == 1:
+        ideal = incoming + 3.0  # head-on: straight back
+    else:
+        normal = math.atan2(sum_y * SQRT3_HALF, sum_x2 * 0.5) / THIRD_PI
+        ideal = 2.0 * normal - incoming + 3.0
+    vdir[p] = rebound_direction(ideal, rng)
+    speed[p] = new_speed
+
+
+@njit(cache=True)
+def substep(owner, stamp, now, centre, kind, vdir, speed, rng, cells, ncells, lead, nlead,
+            trail, ntrail, mass, restitution, friction, max_speed, active, move):  # fmt: skip
+    """One synchronous sub-step; returns ``(n_active, n_moved)``.
+
+    1. In id order, each resting particle checks its support (both its SW and SE moves are
+       blocked); an unsupported one starts to fall. Moving particles are *active*.
+    2. The active particles are shuffled (this order breaks conflicts, each contender for a
+       site winning with equal probability).
+    3. In that order each picks its move; a move is possible when every cell it enters was
+       vacant at the start of the sub-step, and won when none of them was claimed earlier in
+       this sub-step. A blocked move is a collision; a lost conflict leaves the particle as it
+       was. FALL picks SW or SE at random when both are possible.
+    4. All won moves are applied; speeds follow gravity (up and sideways lose one per step,
+       down gains one up to ``max_speed``; an upward or sideways particle turns to FALL at 0).
+    """
+    n_active = 0
+    for p in range(centre.shape[0]):
+        r = centre[p, 0]
+        if r < 0:
+            continue
+        if vdir[p] == REST:
+            c = centre[p, 1]
+            par = r & 1
+            t = kind[p]
+            if not edge_vacant(owner, r, c, par, t, SW, lead, nlead) and not edge_vacant(
+                owner, r, c, par, t, SE, lead, nlead
+            ):
+                continue
+            vdir[p] = FALL
+            speed[p] = 0
+        active[n_active] = p
+        n_active += 1
+    for i in range(n_active - 1, 0, -1):
+        j = rand_below(rng, i + 1)
+        tmp = active[i]
+        active[i] = active[j]
+        active[j] = tmp
+    for i in range(n_active):
+        p = active[i]
+        move[i] = -1
+        r = centre[p, 0]
+        c = centre[p, 1]
+        par = r & 1
+        t = kind[p]
+        d = vdir[p]
+        if d == FALL:
+            free_sw = edge_vacant(owner, r, c, par, t, SW, lead, nlead)
+            free_se = edge_vacant(owner, r, c, par, t, SE, lead, nlead)
+            if free_sw and free_se:
+                step = SW if rand_below(rng, 2) == 0 else SE
+            elif free_sw:
+                step = SW
+            elif free_se:
+                step = SE
+            else:
+                collide(p, d, owner, centre, kind, vdir, speed, rng, lead, nlead, ncells, mass,
+                        restitution, friction)  # fmt: skip
+                continue
+        elif edge_vacant(owner, r, c, par, t, d, lead, nlead):
+            step = d
+        else:
+            collide(p, d, owner, centre, kind, vdir, speed, rng, lead, nlead, ncells, mass,
+                    restitution, friction)  # fmt: skip
+            continue
+        if edge_unclaimed(stamp, now, r, c, par, t, step, lead, nlead):
+            for k in range(nlead[t, par, step]):
+                stamp[r + lead[t, par, step, k, 0], c + lead[t, par, step, k, 1]] = now
+            move[i] = step
+    n_moved = 0
+    for i in range(n_active):
+        step = move[i]
+        if step < 0:
+            continue
+        p = active[i]
+        r = centre[p, 0]
+        c = centre[p, 1]
+        par = r & 1
+        t = kind[p]
+        for k in range(ntrail[t, par, step]):
+            owner[r + trail[t, par, step, k, 0], c + trail[t, par, step, k, 1]] = VOID
+        for k in range(nlead[t, par, step]):
+            owner[r + lead[t, par, step, k, 0], c + lead[t, par, step, k, 1]] = p
+        # the centre is the template's own cell (0, 0): one step of the centre
+        if step == E:
+            centre[p, 1] = c + 1
+        elif step == W:
+            centre[p, 1] = c - 1
+        else:
+            centre[p, 0] = r + (1 if step == NE or step == NW else -1)
+            if step == NE or step == SE:
+                centre[p, 1] = c + par
+            else:
+                centre[p, 1] = c - 1 + par
+        d = vdir[p]
+        if d == FALL or d == SW or d == SE:
+            if speed[p] < max_speed:
+                speed[p] += 1
+        else:
+            speed[p] -= 1
+            if speed[p] <= 0:
+                vdir[p] = FALL
+                speed[p] = 0
+        n_moved += 1
+    return n_active, n_moved
+
+
+@njit(cache=True)
+def settle(owner, stamp, counters, centre, kind, vdir, speed, rng, cells, ncells, lead, nlead,
+           trail, ntrail, mass, restitution, friction, max_speed, quiet_substeps, max_substeps,
+           active, move):  # fmt: skip
+    """Sub-steps until no particle is active (at rest: absorbing), ``quiet_substeps`` sub-steps
+    in a row move nothing, or ``max_substeps`` is reached; returns
+    ``(substeps, moves, at_rest)``."""
+    quiet = 0
+    moves = 0
+    n = 0
+    at_rest = False
+    while n < max_substeps:
+        counters[1] += 1
+        n_active, n_moved = substep(owner, stamp, counters[1], centre, kind, vdir, speed, rng,
+                                    cells, ncells, lead, nlead, trail, ntrail, mass, restitution,
+                                    friction, max_speed, active, move)  # fmt: skip
+        n += 1
+        moves += n_moved
+        if n_active == 0:
+            at_rest = True
+            break
+        if n_moved == 0:
+            quiet += 1
+            if quiet >= quiet_substeps:
+                break
+        else:
+            quiet = 0
+    counters[2] += n
+    return n, moves, at_rest
+
+
+@njit(cache=True)
+def lift_bed(owner, centre, kind, vdir, speed, cells, ncells, extent, lift, shift, order):
+    """Lift every particle by ``lift[centre column - 1]`` rows, from the top of the bed down.
+
+    Particles are taken by their lowest row, highest first (ties by id), so anything resting
+    on a particle has moved before it. Each lift is cut back to the largest that lands on free
+    cells inside the grid. An odd lift also moves half a cell sideways: East for ``shift`` = 1,
+    West for -1. Lifted particles start to FALL at speed 0. Returns ``(n_lifted, rows_lost)``.
+    """
+    height = owner.shape[0]
+    n = centre.shape[0]
+    # counting sort of the placed particles by lowest row, descending
+    counts = np.zeros(height + 1, np.int64)
+    for p in range(n):
+        r = centre[p, 0]
+        if r >= 0:
+            counts[r + extent[kind[p], r & 1, 0]] += 1
+    start = np.zeros(height + 1, np.int64)
+    total = 0
+    for row in range(height, -1, -1):
+        start[row] = total
+        total += counts[row]
+    for p in range(n):
+        r = centre[p, 0]
+        if r >= 0:
+            b = r + extent[kind[p], r & 1, 0]
+            order[start[b]] = p
+            start[b] += 1
+    n_lifted = 0
+    rows_lost = 0
+    for i in range(total):
+        p = order[i]
+        r = centre[p, 0]
+        c = centre[p, 1]
+        t = kind[p]
+        want = lift[c - 1]
+        got = 0
+        for rows in range(want, 0, -1):
+            a = -(rows // 2) if rows % 2 == 0 else (shift - rows) // 2
+            nr = r + rows
+            nc = c + ((r & 1) + 2 * a + rows - (nr & 1)) // 2
+            npar = nr & 1
+            if nr + extent[t, npar, 1] >= height:
+                continue
+            ok = True
+            for k in range(ncells[t]):
+                o = owner[nr + cells[t, npar, k, 0], nc + cells[t, npar, k, 1]]
+                if o != VOID and o != p:
+                    ok = False
+                    break
+            if ok:
+                par = r & 1
+                for k in range(ncells[t]):
+                    owner[r + cells[t, par, k, 0], c + cells[t, par, k, 1]] = VOID
+                for k in range(ncells[t]):
+                    owner[nr + cells[t, npar, k, 0], nc + cells[t, npar, k, 1]] = p
+                centre[p, 0] = nr
+                centre[p, 1] = nc
+                vdir[p] = FALL
+                speed[p] = 0
+                got = rows
+                break
+        if got > 0:
+            n_lifted += 1
+        rows_lost += want - got
+    return n_lifted, rows_lost
+
+
+@njit(cache=True)
+def pour(owner, stamp, counters, centre, kind, vdir, speed, rng, cells, ncells, lead, nlead,
+         trail, ntrail, extent, mass, restitution, friction, max_speed, queue, rate, top_row,
+         inner_width, max_substeps, active, move):  # fmt: skip
+    """Drop the particles of ``queue`` (ids, in order) from the top until all rest.
+
+    Each sub-step up to ``rate`` particles are placed, in queue order, with their top cell on
+    ``top_row`` at a random column (uniform over the columns where the disk fits between the
+    walls); a draw that lands on an occupied cell is lost and the particle waits for the next
+    sub-step. Returns ``(substeps, placed)``.
+    """
+    placed = 0
+    n = 0
+    while n < max_substeps:
+        for _ in range(rate):
+            if placed >= queue.shape[0]:
+                break
+            p = queue[placed]
+            t = kind[p]
+            r = top_row - extent[t, top_row & 1, 1]
+            par = r & 1
+            lo = 1 - extent[t, par, 2]
+            hi = inner_width - extent[t, par, 3]
+            c = lo + rand_below(rng, hi - lo + 1)
+            ok = True
+            for k in range(ncells[t]):
+                if owner[r + cells[t, par, k, 0], c + cells[t, par, k, 1]] != VOID:
+                    ok = False
+                    break
+            if not ok:
+                break
+            for k in range(ncells[t]):
+                owner[r + cells[t, par, k, 0], c + cells[t, par, k, 1]] = p
+            centre[p, 0] = r
+            centre[p, 1] = c
+            vdir[p] = FALL
+            speed[p] = 0
+            placed += 1
+        counters[1] += 1
+        n_active, _ = substep(owner, stamp, counters[1], centre, kind, vdir, speed, rng, cells,
+                              ncells, lead, nlead, trail, ntrail, mass, restitution, friction,
+                              max_speed, active, move)  # fmt: skip
+        n += 1
+        if placed >= queue.shape[0] and n_active == 0:
+            break
+    counters[2] += n
+    return n, placed

@@ -1,0 +1,188 @@
+"""A slow, obvious pure-Python version of the sub-step and the lift, for testing the kernels.
+
+It keeps each particle as a set of cells, computes disks and moves from the lattice geometry
+directly (no lookup tables), and draws from the same SplitMix64 stream in the same order.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from seg_env.engine.rng import PyStream
+from seg_env.engine.state import LatticeState
+from seg_env.lattice import AXIAL_STEPS, disk_axial, translate
+
+VOID, WALL = -1, -2
+E, NE, NW, W, SW, SE, REST, FALL = range(8)
+
+
+class ReferenceLattice:
+    """Python objects built from a :class:`LatticeState`; :meth:`to_state` converts back."""
+
+    def __init__(self, state: LatticeState, r2: tuple[int, ...], restitution: float,
+                 friction: float, max_speed: int) -> None:  # fmt: skip
+        self.height, self.width = state.owner.shape
+        self.walls = {tuple(c) for c in np.argwhere(state.owner == WALL).tolist()}
+        self.r2 = r2
+        self.kind = [int(k) for k in state.kind]
+        self.centre = [tuple(int(v) for v in c) for c in state.centre]
+        self.vdir = [int(v) for v in state.vdir]
+        self.speed = [int(v) for v in state.speed]
+        self.stream = PyStream(int(state.rng[0]))
+        self.counters = [int(v) for v in state.counters]
+        self.restitution = restitution
+        self.friction = friction
+        self.max_speed = max_speed
+        self.occupant: dict[tuple[int, int], int] = {}
+        for p, c in enumerate(self.centre):
+            if c[0] >= 0:
+                for cell in self.cells_at(p, c):
+                    self.occupant[cell] = p
+
+    # geometry -------------------------------------------------------------------------------
+    def cells_at(self, p: int, centre: tuple[int, int]) -> set[tuple[int, int]]:
+        return {translate(centre[0], centre[1], int(a), int(b)) for a, b in
+                disk_axial(self.r2[self.kind[p]])}  # fmt: skip
+
+    def stepped(self, centre: tuple[int, int], d: int) -> tuple[int, int]:
+        a, b = AXIAL_STEPS[d]
+        return translate(centre[0], centre[1], int(a), int(b))
+
+    def entered(self, p: int, d: int) -> set[tuple[int, int]]:
+        here = self.cells_at(p, self.centre[p])
+        return self.cells_at(p, self.stepped(self.centre[p], d)) - here
+
+    def blocked_by(self, cell: tuple[int, int]) -> int:
+        if cell in self.walls:
+            return WALL
+        return self.occupant.get(cell, VOID)
+
+    def free(self, p: int, d: int) -> bool:
+        return all(self.blocked_by(c) == VOID for c in self.entered(p, d))
+
+    # rules ----------------------------------------------------------------------------------
+    def rebound(self, ideal: float) -> int:
+        t = ideal % 6.0
+        k0 = math.floor(t)
+        frac = t - k0
+        if frac < 1e-6 or frac > 1.0 - 1e-6:
+            k = (k0 + (1 if frac > 0.5 else 0)) % 6
+            u = self.stream.rand_below(4)
+            return k if u < 2 else ((k + 1) % 6 if u == 2 else (k + 5) % 6)
+        return k0 % 6 if self.stream.rand_below(2) == 0 else (k0 + 1) % 6
+
+    def collide(self, p: int, d: int) -> None:
+        mass = [len(disk_axial(r)) for r in self.r2]
+        m_self = mass[self.kind[p]]
+        row, col = self.centre[p]
+        blockers = []
+        for e in ((SW, SE) if d == FALL else (d,)):
+            blockers += [(c, self.blocked_by(c)) for c in self.entered(p, e)]
+        blockers = [(c, o) for c, o in blockers if o != VOID]
+        wall = any(o == WALL for _, o in blockers)
+        m_other = max([mass[self.kind[o]] for _, o in blockers if o >= 0], default=0.0)
+        m_min = m_self if (wall or m_other >= m_self) else m_other
+        new_speed = int(math.floor(self.speed[p] * self.restitution * m_min / m_self))
+        if new_speed <= 0 or self.stream.rand_unit() < self.friction:
+            self.vdir[p], self.speed[p] = REST, 0
+            return
+        incoming = 4.5 if d == FALL else float(d)
+        if mass[self.kind[p]] == 1:
+            ideal = incoming + 3.0
+        else:
+            # physical offsets (x doubled, y in rows) of the blocking cells from the centre
+            x2 = sum(2 * (c[1] - col) + (c[0] & 1) - (row & 1) for c, _ in blockers)
+            y = sum(c[0] - row for c, _ in blockers)
+            normal = math.atan2(y * (math.sqrt(3.0) / 2.0), x2 * 0.5) / (math.pi / 3.0)
+            ideal = 2.0 * normal - incoming + 3.0
+        self.vdir[p], self.speed[p] = self.rebound(ideal), new_speed
+
+    def substep(self) -> tuple[int, int]:
+        self.counters[1] += 1
+        active = []
+        for p in range(len(self.centre)):
+            if self.centre[p][0] < 0:
+                continue
+            if self.vdir[p] == REST:
+                if not self.free(p, SW) and not self.free(p, SE):
+                    continue
+                self.vdir[p], self.speed[p] = FALL, 0
+            active.append(p)
+        for i in range(len(active) - 1, 0, -1):
+            j = self.stream.rand_below(i + 1)
+            active[i], active[j] = active[j], active[i]
+        claimed: set[tuple[int, int]] = set()
+        moves = []
+        for p in active:
+            d = self.vdir[p]
+            if d == FALL:
+                sw, se = self.free(p, SW), self.free(p, SE)
+                if sw and se:
+                    step = SW if self.stream.rand_below(2) == 0 else SE
+                elif sw or se:
+                    step = SW if sw else SE
+                else:
+                    self.collide(p, d)
+                    continue
+            elif self.free(p, d):
+                step = d
+            else:
+                self.collide(p, d)
+                continue
+            cells = self.entered(p, step)
+            if not cells & claimed:
+                claimed |= cells
+                moves.append((p, step))
+        for p, step in moves:
+            for c in self.cells_at(p, self.centre[p]):
+                del self.occupant[c]
+            self.centre[p] = self.stepped(self.centre[p], step)
+            for c in self.cells_at(p, self.centre[p]):
+                self.occupant[c] = p
+            if self.vdir[p] in (FALL, SW, SE):
+                self.speed[p] = min(self.speed[p] + 1, self.max_speed)
+            else:
+                self.speed[p] -= 1
+                if self.speed[p] <= 0:
+                    self.vdir[p], self.speed[p] = FALL, 0
+        self.counters[2] += 1
+        return len(active), len(moves)
+
+    def lift(self, lift: np.ndarray, shift: int) -> None:
+        """Lift from the top down (lowest row, highest first; ties by id), cut back to fit."""
+        placed = [p for p in range(len(self.centre)) if self.centre[p][0] >= 0]
+        lowest = {p: min(r for r, _ in self.cells_at(p, self.centre[p])) for p in placed}
+        for p in sorted(placed, key=lambda q: (-lowest[q], q)):
+            want = int(lift[self.centre[p][1] - 1])
+            for rows in range(want, 0, -1):
+                a = -(rows // 2) if rows % 2 == 0 else (shift - rows) // 2
+                target = translate(self.centre[p][0], self.centre[p][1], a, rows)
+                cells = self.cells_at(p, target)
+                if any(r >= self.height for r, _ in cells):
+                    continue
+                if all(self.blocked_by(c) in (VOID, p) for c in cells):
+                    for c in self.cells_at(p, self.centre[p]):
+                        del self.occupant[c]
+                    for c in cells:
+                        self.occupant[c] = p
+                    self.centre[p] = target
+                    self.vdir[p], self.speed[p] = FALL, 0
+                    break
+
+    def to_state(self) -> LatticeState:
+        owner = np.full((self.height, self.width), VOID, np.int32)
+        for r, c in self.walls:
+            owner[r, c] = WALL
+        for (r, c), p in self.occupant.items():
+            owner[r, c] = p
+        return LatticeState(
+            owner=owner,
+            centre=np.array(self.centre, np.int32).reshape(-1, 2),
+            kind=np.array(self.kind, np.int32),
+            vdir=np.array(self.vdir, np.int32),
+            speed=np.array(self.speed, np.int32),
+            rng=np.array([self.stream.state], np.uint64),
+            counters=np.array(self.counters, np.int64),
+        )

@@ -1,0 +1,157 @@
+"""`Simulation`: one lattice of a scenario, stepped cycle by cycle."""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from typing import Any, Mapping
+
+import numpy as np
+
+from seg_env.engine import kernels
+from seg_env.engine.state import STATE_FIELDS, LatticeState, Workspace, initial_lattice
+from seg_env.scenario import Scenario, load_scenario
+
+
+@dataclass(frozen=True)
+class CycleStats:
+    """What one tapping cycle did."""
+
+    cycle: int  # cycles completed, this one included
+    substeps: int  # sub-steps of the fall
+    moves: int  # particle moves (one particle, one cell) during the fall
+    at_rest: bool  # the bed reached rest (an absorbing state) before the sub-step cap
+    lifted: int  # particles the lift moved
+    rows_lost: int  # rows of lift cut back because the cells above were taken
+
+
+class Simulation:
+    """The cellular automaton of one container.
+
+    >>> sim = Simulation(load_scenario("fig14_medium"), seed=0)   # doctest: +SKIP
+    >>> stats = sim.run_cycle()               # the scenario's own lift profile
+    >>> snap = sim.snapshot()
+    """
+
+    def __init__(
+        self, scenario: Scenario | str | os.PathLike | Mapping[str, Any], seed: int = 0
+    ) -> None:
+        self.scenario: Scenario = load_scenario(scenario)
+        self.seed = seed
+        self._state, self._work = initial_lattice(self.scenario, seed)
+        sid = np.array([g.species_id for g in self.scenario.particles for _ in range(g.count)])
+        self._particle_species = sid.astype(np.int32)
+
+    # ------------------------------------------------------------------ stepping
+
+    @property
+    def cycle(self) -> int:
+        """Cycles run so far."""
+        return int(self._state.counters[0])
+
+    @property
+    def width(self) -> int:
+        """Inner columns."""
+        return self.scenario.container.width
+
+    def default_lift(self) -> np.ndarray:
+        """The scenario's lift profile per inner column, rows."""
+        return self.scenario.lift_profile()
+
+    def check_lift(self, lift: Any) -> np.ndarray:
+        """``lift`` as an int64 array of one whole number of rows per inner column."""
+        arr = np.asarray(lift)
+        headroom = self.scenario.container.headroom
+        if arr.shape != (self.width,):
+            raise ValueError(f"lift: got shape {arr.shape}, expected ({self.width},)")
+        if arr.dtype.kind not in "iuf" or arr.dtype == np.bool_:
+            raise ValueError(f"lift: got dtype {arr.dtype}, expected integers")
+        if arr.dtype.kind == "f" and not np.all(np.isfinite(arr) & (arr == np.round(arr))):
+            raise ValueError(f"lift: got {arr.tolist()}, expected whole numbers of rows")
+        if arr.min() < 0 or arr.max() > headroom:
+            raise ValueError(
+                f"lift: got values in [{arr.min()}, {arr.max()}], expected rows in "
+                f"[0, {headroom}] (the headroom)"
+            )
+        return np.ascontiguousarray(arr, dtype=np.int64)
+
+    def run_cycle(self, lift: Any = None) -> CycleStats:
+        """Lift the bed by ``lift`` (rows per inner column; default: the scenario's profile),
+        then let it fall until it rests, is quiet for K sub-steps, or the cap is hit."""
+        lift = self.default_lift() if lift is None else self.check_lift(lift)
+        s = self._state
+        w = self._work
+        t = w.tables
+        dyn = self.scenario.dynamics
+        shift = 1 if s.counters[0] % 2 == 0 else -1  # odd lifts alternate East / West
+        lifted, lost = kernels.lift_bed(
+            s.owner, s.centre, s.kind, s.vdir, s.speed, t.cells, t.ncells, t.extent, lift,
+            shift, w.order,
+        )  # fmt: skip
+        n, moves, at_rest = kernels.settle(
+            s.owner, w.stamp, s.counters, s.centre, s.kind, s.vdir, s.speed, s.rng, t.cells,
+            t.ncells, t.lead, t.nlead, t.trail, t.ntrail, t.mass, dyn.restitution, dyn.friction,
+            dyn.max_speed, dyn.quiet_substeps, dyn.max_substeps, w.active, w.move,
+        )  # fmt: skip
+        s.counters[0] += 1
+        return CycleStats(
+            cycle=self.cycle,
+            substeps=int(n),
+            moves=int(moves),
+            at_rest=bool(at_rest),
+            lifted=int(lifted),
+            rows_lost=int(lost),
+        )
+
+    def run(self, cycles: int, lift: Any = None) -> list[CycleStats]:
+        """Run ``cycles`` cycles with one lift profile."""
+        return [self.run_cycle(lift) for _ in range(cycles)]
+
+    # ------------------------------------------------------------------ reading
+
+    def snapshot(self) -> dict[str, Any]:
+        """Copies of what the lattice shows (grid arrays include walls; row 0 is the floor).
+
+        - ``species`` (H, W) int16: -1 wall, 0 void, 1 small, 2 medium, 3 large, 4.. further;
+        - ``particle_id`` (H, W) int32: the particle on each cell, -1 where none;
+        - ``particle_species`` (N,) int32 and ``particle_centre`` (N, 2) int32 (grid row, col);
+        - ``cycle`` int.
+        """
+        owner = self._state.owner
+        species = np.where(owner >= 0, self._particle_species[np.maximum(owner, 0)], 0)
+        species = np.where(owner == kernels.WALL, -1, species).astype(np.int16)
+        return {
+            "species": species,
+            "particle_id": np.where(owner >= 0, owner, -1).astype(np.int32),
+            "particle_species": self._particle_species.copy(),
+            "particle_centre": self._state.centre.copy(),
+            "cycle": self.cycle,
+        }
+
+    @property
+    def state(self) -> LatticeState:
+        """The live state arrays (read them; change them through set_state)."""
+        return self._state
+
+    def get_state(self) -> dict[str, np.ndarray]:
+        """A copy of the exact state: restoring it continues the run bit for bit."""
+        return {k: getattr(self._state, k).copy() for k in STATE_FIELDS}
+
+    def set_state(self, state: Mapping[str, np.ndarray]) -> None:
+        """Restore a state from :meth:`get_state` (of a simulation of the same scenario)."""
+        arrays = {}
+        for key, dtype in STATE_FIELDS.items():
+            if key not in state:
+                raise ValueError(f"state: missing {key!r}, expected the keys {list(STATE_FIELDS)}")
+            value = np.asarray(state[key])
+            mine = getattr(self._state, key)
+            if value.shape != mine.shape or value.dtype != dtype:
+                raise ValueError(
+                    f"state[{key!r}]: got {value.dtype}{value.shape}, expected "
+                    f"{np.dtype(dtype)}{mine.shape} (this scenario)"
+                )
+            arrays[key] = np.ascontiguousarray(value).copy()
+        if not np.array_equal(arrays["kind"], self._state.kind):
+            raise ValueError("state['kind']: got other species, expected this scenario's")
+        self._state = LatticeState(**arrays)
+        self._work.fresh_stamp()

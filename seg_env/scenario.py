@@ -1,0 +1,332 @@
+"""Scenarios: frozen dataclasses built from YAML files in ``configs/scenarios/``, validated.
+
+Every problem in a scenario is reported as a ``ValueError`` of the form
+``"<source>: <field>: got <value>, expected <what>"``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+import yaml
+
+from seg_env.lattice import disk_axial, disk_row_widths
+
+#: Built-in species: name -> (species id, r2). Further species get ids 4, 5, ... in order.
+BUILTIN_SPECIES = {"small": (1, 0), "medium": (2, 7), "large": (3, 13)}
+PROFILE_SHAPES = ("uniform", "parabolic", "linear", "cosine")
+INITIAL_METHODS = ("pour", "layered", "explicit")
+
+
+def scenario_dir() -> Path:
+    """Folder of the bundled scenario files (override with ``SEG_ENV_SCENARIOS``)."""
+    env = os.environ.get("SEG_ENV_SCENARIOS")
+    if env:
+        return Path(env)
+    return Path(__file__).resolve().parent.parent / "configs" / "scenarios"
+
+
+def available_scenarios() -> list[str]:
+    """Names of the bundled scenarios."""
+    return sorted(p.stem for p in scenario_dir().glob("*.yaml"))
+
+
+@dataclass(frozen=True)
+class FrictionProfile:
+    """Lift across the container width (paper Fig 13): largest at the centre.
+
+    ``amplitude`` is the centre lift h in rows; ``edge_ratio`` the lift at the walls as a
+    fraction of h; ``shape`` how it falls from centre to wall (``uniform`` ignores edge_ratio).
+    """
+
+    shape: str = "parabolic"
+    amplitude: int = 3  # rows, the centre lift h
+    edge_ratio: float = 0.34  # lift at the walls / lift at the centre
+
+    def attenuation(self, width: int) -> np.ndarray:
+        """Factor in [edge_ratio, 1] per inner column, shape ``(width,)`` float64."""
+        u = (np.arange(width) + 0.5 - width / 2.0) / (width / 2.0)  # -1 .. 1 across the width
+        u = np.abs(u)
+        if self.shape == "uniform":
+            return np.ones(width)
+        if self.shape == "parabolic":
+            fall = u**2
+        elif self.shape == "linear":
+            fall = u
+        else:  # cosine
+            fall = 1.0 - np.cos(0.5 * np.pi * u)
+        return 1.0 - (1.0 - self.edge_ratio) * fall
+
+    def lift(self, width: int, amplitude: int | None = None) -> np.ndarray:
+        """Integer lift per inner column, rows, shape ``(width,)`` int64 (rounded half up)."""
+        h = self.amplitude if amplitude is None else amplitude
+        return np.floor(h * self.attenuation(width) + 0.5).astype(np.int64)
+
+
+@dataclass(frozen=True)
+class Container:
+    """Inner ``width`` columns by ``height`` rows; walls and ``headroom`` rows come on top."""
+
+    width: int = 55  # inner columns
+    height: int = 60  # inner rows
+    headroom: int = 10  # empty rows above the inner height; bounds every lift
+    profile: FrictionProfile = field(default_factory=FrictionProfile)
+
+
+@dataclass(frozen=True)
+class ParticleGroup:
+    """``count`` particles of one species: the lattice disk of squared radius ``r2``."""
+
+    species: str
+    species_id: int  # 1 small, 2 medium, 3 large, 4.. further species
+    r2: int
+    count: int
+    positions: tuple[tuple[int, int], ...] | None = None  # inner (row, col) of centres
+
+    @property
+    def cells(self) -> int:
+        """Cells per particle."""
+        return len(disk_axial(self.r2))
+
+
+@dataclass(frozen=True)
+class InitialState:
+    """How the bed is made: ``pour``, ``layered`` (intruders on the floor) or ``explicit``."""
+
+    method: str = "pour"
+    pour_rate: int = 8  # particles dropped per sub-step
+    max_substeps: int = 200_000  # cap on the sub-steps of making the bed
+
+
+@dataclass(frozen=True)
+class Dynamics:
+    """Rule parameters of the fall (see docs/model.md)."""
+
+    restitution: float = 0.5  # rebound speed / impact speed (times the mass factor)
+    friction: float = 0.2  # probability that a collision brings the particle to rest
+    max_speed: int = 8  # cells of fall; a cap on the speed a falling particle gains
+    quiet_substeps: int = 3  # K: a cycle ends after K sub-steps in which nothing moved
+    max_substeps: int = 2000  # cap on the sub-steps of one cycle
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A container, its particles, how they are placed and the rules they follow."""
+
+    name: str
+    container: Container
+    particles: tuple[ParticleGroup, ...]
+    initial: InitialState = field(default_factory=InitialState)
+    dynamics: Dynamics = field(default_factory=Dynamics)
+    cycles: int = 200  # cycles of a default run
+    description: str = ""
+    source: str = "<dict>"
+
+    @property
+    def n_particles(self) -> int:
+        """Number of particles of all species."""
+        return sum(g.count for g in self.particles)
+
+    def lift_profile(self, amplitude: int | None = None) -> np.ndarray:
+        """The container's lift per inner column at centre amplitude h (default: its own)."""
+        return self.container.profile.lift(self.container.width, amplitude)
+
+    def with_profile(self, **changes: Any) -> Scenario:
+        """A copy with the friction profile's fields changed (shape, amplitude, edge_ratio)."""
+        profile = dataclasses.replace(self.container.profile, **changes)
+        _check_profile(profile, self.container.headroom, self.source)
+        container = dataclasses.replace(self.container, profile=profile)
+        return dataclasses.replace(self, container=container)
+
+
+# ---------------------------------------------------------------------------------- loading
+
+
+def _fail(source: str, name: str, value: Any, expected: str) -> ValueError:
+    return ValueError(f"{source}: {name}: got {value!r}, expected {expected}")
+
+
+def _int(source: str, name: str, value: Any, minimum: int = 1) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
+        what = "a positive integer" if minimum == 1 else f"an integer >= {minimum}"
+        raise _fail(source, name, value, what)
+    return int(value)
+
+
+def _float(source: str, name: str, value: Any, lo: float, hi: float) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not lo <= value <= hi:
+        raise _fail(source, name, value, f"a number in [{lo}, {hi}]")
+    return float(value)
+
+
+def _mapping(source: str, name: str, value: Any, allowed: tuple[str, ...]) -> dict:
+    if value is None:
+        return {}
+    if not isinstance(value, Mapping):
+        raise _fail(source, name, value, "a mapping")
+    for key in value:
+        if key not in allowed:
+            raise _fail(source, f"{name}.{key}" if name else key, key, f"one of {list(allowed)}")
+    return dict(value)
+
+
+def _fields(cls: type) -> tuple[str, ...]:
+    return tuple(f.name for f in dataclasses.fields(cls))
+
+
+def _check_profile(profile: FrictionProfile, headroom: int, source: str) -> None:
+    if profile.shape not in PROFILE_SHAPES:
+        raise _fail(source, "container.profile.shape", profile.shape, f"one of {PROFILE_SHAPES}")
+    _int(source, "container.profile.amplitude", profile.amplitude, minimum=0)
+    if profile.amplitude > headroom:
+        raise _fail(
+            source,
+            "container.profile.amplitude",
+            profile.amplitude,
+            f"a lift of at most the headroom, {headroom} rows",
+        )
+    _float(source, "container.profile.edge_ratio", profile.edge_ratio, 0.0, 1.0)
+
+
+def _container(source: str, raw: Any) -> Container:
+    data = _mapping(source, "container", raw, _fields(Container))
+    width = _int(source, "container.width", data.get("width", Container.width))
+    height = _int(source, "container.height", data.get("height", Container.height))
+    headroom = _int(source, "container.headroom", data.get("headroom", Container.headroom))
+    pdata = _mapping(source, "container.profile", data.get("profile"), _fields(FrictionProfile))
+    profile = FrictionProfile(**pdata)
+    _check_profile(profile, headroom, source)
+    return Container(width=width, height=height, headroom=headroom, profile=profile)
+
+
+def _groups(source: str, raw: Any) -> tuple[ParticleGroup, ...]:
+    if not isinstance(raw, list) or not raw:
+        raise _fail(source, "particles", raw, "a non-empty list of {species, count}")
+    custom: dict[str, tuple[int, int]] = {}
+    groups = []
+    for i, item in enumerate(raw):
+        name = f"particles[{i}]"
+        data = _mapping(source, name, item, ("species", "r2", "count", "positions"))
+        species = data.get("species")
+        if not isinstance(species, str) or not species:
+            raise _fail(source, f"{name}.species", species, "a species name")
+        if species in BUILTIN_SPECIES:
+            species_id, r2 = BUILTIN_SPECIES[species]
+            if "r2" in data and data["r2"] != r2:
+                raise _fail(source, f"{name}.r2", data["r2"], f"{r2} for species {species!r}")
+        elif "r2" in data or species in custom:
+            if species not in custom:
+                r2 = _int(source, f"{name}.r2", data["r2"], minimum=0)
+                custom[species] = (len(BUILTIN_SPECIES) + 1 + len(custom), r2)
+            species_id, r2 = custom[species]
+        else:
+            raise _fail(
+                source, f"{name}.species", species, f"one of {list(BUILTIN_SPECIES)} or an r2"
+            )
+        positions = data.get("positions")
+        if positions is not None:
+            if not isinstance(positions, list) or not all(
+                isinstance(p, (list, tuple)) and len(p) == 2 for p in positions
+            ):
+                raise _fail(source, f"{name}.positions", positions, "a list of [row, col]")
+            positions = tuple(
+                (
+                    _int(source, f"{name}.positions[{j}].row", p[0], 0),
+                    _int(source, f"{name}.positions[{j}].col", p[1], 0),
+                )
+                for j, p in enumerate(positions)
+            )
+            count = _int(source, f"{name}.count", data.get("count", len(positions)))
+            if count != len(positions):
+                raise _fail(source, f"{name}.count", count, f"{len(positions)} (the positions)")
+        else:
+            count = _int(source, f"{name}.count", data.get("count"))
+        groups.append(ParticleGroup(species, species_id, r2, count, positions))
+    return tuple(groups)
+
+
+def _check_fit(source: str, container: Container, groups: tuple[ParticleGroup, ...]) -> None:
+    area = container.width * container.height
+    cells = sum(g.count * g.cells for g in groups)
+    if cells > area:
+        raise _fail(source, "particles", f"{cells} cells", f"at most {area} (width x height)")
+    for i, g in enumerate(groups):
+        span = max(disk_row_widths(g.r2)) + 1
+        rows = len(disk_row_widths(g.r2))
+        if span > container.width or rows > container.height:
+            raise _fail(
+                source,
+                f"particles[{i}].r2",
+                g.r2,
+                f"a particle narrower than {container.width} columns and lower than "
+                f"{container.height} rows",
+            )
+
+
+def scenario_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Scenario:
+    """Build and validate a :class:`Scenario` from a mapping (the parsed YAML)."""
+    top = _mapping(source, "", data, _fields(Scenario)[:-1])
+    name = top.get("name", Path(source).stem if source != "<dict>" else "custom")
+    if not isinstance(name, str):
+        raise _fail(source, "name", name, "a string")
+    container = _container(source, top.get("container"))
+    groups = _groups(source, top.get("particles"))
+    _check_fit(source, container, groups)
+    idata = _mapping(source, "initial", top.get("initial"), _fields(InitialState))
+    initial = InitialState(**idata)
+    if initial.method not in INITIAL_METHODS:
+        raise _fail(source, "initial.method", initial.method, f"one of {INITIAL_METHODS}")
+    _int(source, "initial.pour_rate", initial.pour_rate)
+    _int(source, "initial.max_substeps", initial.max_substeps)
+    if initial.method == "explicit":
+        for i, g in enumerate(groups):
+            if g.positions is None:
+                raise _fail(source, f"particles[{i}].positions", None, "positions (explicit)")
+    ddata = _mapping(source, "dynamics", top.get("dynamics"), _fields(Dynamics))
+    dynamics = Dynamics(**ddata)
+    _float(source, "dynamics.restitution", dynamics.restitution, 0.0, 1.0)
+    _float(source, "dynamics.friction", dynamics.friction, 0.0, 1.0)
+    _int(source, "dynamics.max_speed", dynamics.max_speed)
+    _int(source, "dynamics.quiet_substeps", dynamics.quiet_substeps)
+    _int(source, "dynamics.max_substeps", dynamics.max_substeps)
+    cycles = _int(source, "cycles", top.get("cycles", Scenario.cycles), minimum=0)
+    description = top.get("description", "")
+    return Scenario(
+        name=name,
+        container=container,
+        particles=groups,
+        initial=initial,
+        dynamics=dynamics,
+        cycles=cycles,
+        description=str(description),
+        source=source,
+    )
+
+
+def load_scenario(spec: str | os.PathLike | Mapping[str, Any] | Scenario) -> Scenario:
+    """A scenario from a bundled name, a YAML path or a mapping."""
+    if isinstance(spec, Scenario):
+        return spec
+    if isinstance(spec, Mapping):
+        return scenario_from_dict(spec)
+    text = str(spec)
+    path = Path(text)
+    if not (text.endswith((".yaml", ".yml")) or path.is_file()):
+        path = scenario_dir() / f"{text}.yaml"
+        if not path.is_file():
+            raise ValueError(
+                f"scenario: got {text!r}, expected a YAML file or one of "
+                f"{available_scenarios()}"
+            )
+    if not path.is_file():
+        raise ValueError(f"scenario: got {text!r}, expected an existing YAML file")
+    try:
+        data = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as err:
+        raise ValueError(f"{path}: not valid YAML: {err}") from None
+    return scenario_from_dict(data if data is not None else {}, source=str(path))

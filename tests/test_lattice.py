@@ -1,0 +1,69 @@
+import numpy as np
+import pytest
+
+from seg_env.engine.templates import shape_tables
+from seg_env.lattice import (
+    disk_axial,
+    disk_offsets,
+    disk_row_widths,
+    lift_axial,
+    physical_position,
+    step_offset,
+    translate,
+)
+
+
+@pytest.mark.parametrize(("r2", "cells"), [(0, 1), (1, 7), (3, 13), (7, 31), (13, 55)])
+def test_disk_cell_counts(r2, cells):
+    assert len(disk_axial(r2)) == cells
+
+
+def test_disk_row_widths_match_the_lattice_facts():
+    assert disk_row_widths(7) == [2, 5, 6, 5, 6, 5, 2]
+    assert disk_row_widths(13) == [3, 6, 7, 8, 7, 8, 7, 6, 3]
+
+
+@pytest.mark.parametrize("r2", [0, 7, 13])
+def test_disk_is_the_same_shape_on_both_parities(r2):
+    def shape(parity):
+        pts = []
+        for dr, dc in disk_offsets(r2, parity):
+            x, y = physical_position(parity + dr, dc)
+            x0, _ = physical_position(parity, 0)
+            pts.append((round(x - x0, 6), round(y - physical_position(parity, 0)[1], 6)))
+        return sorted(pts)
+
+    assert shape(0) == shape(1)
+
+
+def test_steps_reach_the_six_neighbours_at_unit_distance():
+    for parity in (0, 1):
+        x0, y0 = physical_position(parity, 0)
+        for d in range(6):
+            dr, dc = step_offset(d, parity)
+            x, y = physical_position(parity + dr, dc)
+            assert np.hypot(x - x0, y - y0) == pytest.approx(1.0)
+            angle = np.degrees(np.arctan2(y - y0, x - x0)) % 360
+            assert angle == pytest.approx(60 * d)
+
+
+@pytest.mark.parametrize("rows", [1, 2, 3, 4, 5])
+@pytest.mark.parametrize("shift", [1, -1])
+def test_lift_is_vertical_up_to_half_a_cell(rows, shift):
+    a, b = lift_axial(rows, shift)
+    for parity in (0, 1):
+        r, c = translate(parity, 3, a, b)
+        dx = physical_position(r, c)[0] - physical_position(parity, 3)[0]
+        assert r - parity == rows
+        assert dx == pytest.approx(0.0 if rows % 2 == 0 else 0.5 * shift)
+
+
+def test_shape_tables_edges_are_the_translated_disk_differences():
+    t = shape_tables((0, 7, 13))
+    assert list(t.ncells) == [1, 31, 55]
+    for kind in range(3):
+        for par in (0, 1):
+            for d in range(6):
+                # moving in and then back out gives the same number of cells
+                assert t.nlead[kind, par, d] == t.ntrail[kind, par, d]
+    assert t.nlead[0, 0, 0] == 1

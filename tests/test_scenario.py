@@ -1,0 +1,105 @@
+import copy
+import re
+
+import numpy as np
+import pytest
+
+from seg_env import available_scenarios, load_scenario
+from seg_env.scenario import scenario_dir
+
+PAPER = [
+    "fig12_no_friction",
+    "fig14_medium",
+    "fig15_large",
+    "pile_large",
+    "pile_medium",
+    "pile_small",
+]
+
+
+def test_bundled_scenarios_are_the_papers():
+    assert available_scenarios() == sorted(PAPER)
+
+
+def test_fig14_is_the_papers_setup():
+    sc = load_scenario("fig14_medium")
+    assert (sc.container.width, sc.container.height) == (55, 60)
+    assert [(g.species, g.count, g.cells) for g in sc.particles] == [
+        ("small", 800, 1),
+        ("medium", 4, 31),
+    ]
+    assert sc.initial.method == "layered" and sc.cycles == 200
+    lift = sc.lift_profile()
+    assert lift.shape == (55,) and lift.max() == 3 and lift[27] == 3
+    assert lift[0] < lift[27] and lift[-1] < lift[27]
+    assert np.array_equal(lift, lift[::-1])
+
+
+def test_fig12_has_uniform_lift_4():
+    sc = load_scenario("fig12_no_friction")
+    assert set(sc.lift_profile().tolist()) == {4}
+    assert sc.n_particles == 2540
+
+
+def test_path_and_dict_load(small_mixed, tmp_path):
+    path = scenario_dir() / "fig15_large.yaml"
+    assert load_scenario(str(path)).name == "fig15_large"
+    assert load_scenario(small_mixed).n_particles == 153
+
+
+def test_custom_species_get_ids_from_4(small_mixed):
+    small_mixed["particles"].append({"species": "huge", "r2": 21, "count": 1})
+    sc = load_scenario(small_mixed)
+    assert sc.particles[-1].species_id == 4 and sc.particles[-1].cells > 55
+
+
+def _error(data, tmp_path):
+    import yaml
+
+    path = tmp_path / "bad.yaml"
+    path.write_text(yaml.safe_dump(data))
+    with pytest.raises(ValueError) as info:
+        load_scenario(str(path))
+    assert str(path) in str(info.value)
+    return str(info.value)
+
+
+@pytest.mark.parametrize(
+    ("change", "field"),
+    [
+        (lambda d: d.update(colour="red"), "colour"),
+        (lambda d: d["container"].update(widht=3), "container.widht"),
+        (lambda d: d["container"].update(width=0), "container.width"),
+        (lambda d: d["container"].update(height=-5), "container.height"),
+        (lambda d: d["container"].update(width=22.5), "container.width"),
+        (lambda d: d["particles"][0].update(count=2.5), "particles[0].count"),
+        (lambda d: d["particles"][0].update(count=True), "particles[0].count"),
+        (lambda d: d["particles"][1].update(species="pebble"), "particles[1].species"),
+        (lambda d: d["particles"][1].update(r2=9), "particles[1].r2"),
+        (lambda d: d["particles"][0].update(count=600), "particles"),
+        (lambda d: d["container"]["profile"].update(amplitude=7), "container.profile.amplitude"),
+        (lambda d: d["container"]["profile"].update(shape="bell"), "container.profile.shape"),
+        (lambda d: d["initial"].update(method="stack"), "initial.method"),
+        (lambda d: d["dynamics"].update(friction=1.5), "dynamics.friction"),
+        (lambda d: d["dynamics"].update(gravity=2), "dynamics.gravity"),
+    ],
+)
+def test_bad_scenarios_name_file_field_and_value(small_mixed, tmp_path, change, field):
+    data = copy.deepcopy(small_mixed)
+    data["dynamics"] = {}
+    change(data)
+    message = _error(data, tmp_path)
+    assert f": {field}: got " in message
+    assert "expected" in message
+
+
+def test_particle_wider_than_the_box(small_mixed, tmp_path):
+    small_mixed["container"]["width"] = 7
+    small_mixed["particles"][0]["count"] = 10
+    assert "particles[2].r2" in _error(small_mixed, tmp_path)
+
+
+def test_unknown_scenario_lists_the_available_ones():
+    with pytest.raises(ValueError, match=re.escape("fig14_medium")) as info:
+        load_scenario("fig99")
+    assert "'fig99'" in str(info.value)

@@ -8,9 +8,10 @@ from __future__ import annotations
 
 import dataclasses
 import os
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 import yaml
@@ -320,8 +321,7 @@ def load_scenario(spec: str | os.PathLike | Mapping[str, Any] | Scenario) -> Sce
         path = scenario_dir() / f"{text}.yaml"
         if not path.is_file():
             raise ValueError(
-                f"scenario: got {text!r}, expected a YAML file or one of "
-                f"{available_scenarios()}"
+                f"scenario: got {text!r}, expected a YAML file or one of {available_scenarios()}"
             )
     if not path.is_file():
         raise ValueError(f"scenario: got {text!r}, expected an existing YAML file")

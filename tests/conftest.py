@@ -5,26 +5,9 @@ from __future__ import annotations
 import copy
 
 import pytest
+from helpers import SMALL_MIXED
 
 from seg_env import Simulation, load_scenario
-
-#: A small mixed bed: fast enough for hypothesis, every species kind present.
-SMALL_MIXED = {
-    "name": "small_mixed",
-    "container": {
-        "width": 22,
-        "height": 24,
-        "headroom": 6,
-        "profile": {"shape": "parabolic", "amplitude": 3, "edge_ratio": 0.34},
-    },
-    "particles": [
-        {"species": "small", "count": 150},
-        {"species": "medium", "count": 2},
-        {"species": "large", "count": 1},
-    ],
-    "initial": {"method": "layered", "pour_rate": 6},
-    "cycles": 20,
-}
 
 
 @pytest.fixture

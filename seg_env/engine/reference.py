@@ -78,7 +78,7 @@ class ReferenceLattice:
         m_self = mass[self.kind[p]]
         row, col = self.centre[p]
         blockers = []
-        for e in ((SW, SE) if d == FALL else (d,)):
+        for e in (SW, SE) if d == FALL else (d,):
             blockers += [(c, self.blocked_by(c)) for c in self.entered(p, e)]
         blockers = [(c, o) for c, o in blockers if o != VOID]
         wall = any(o == WALL for _, o in blockers)

@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 import os
+from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 
 from seg_env.engine import kernels
-from seg_env.engine.state import STATE_FIELDS, LatticeState, Workspace, initial_lattice
+from seg_env.engine.state import STATE_FIELDS, LatticeState, initial_lattice
 from seg_env.scenario import Scenario, load_scenario
 
 

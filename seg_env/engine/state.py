@@ -132,7 +132,7 @@ def floor_positions(scenario: Scenario, tables: ShapeTables, kinds: list[int]) -
         spans = [int(tables.extent[t, 1, 3] - tables.extent[t, 1, 2]) + 1 for t in layer]
         gap = (width - sum(spans)) / (len(layer) + 1)
         left = 0.0
-        for t, span in zip(layer, spans):
+        for t, span in zip(layer, spans, strict=True):
             left += gap
             lo_row, _, lo_col, _ = (int(v) for v in tables.extent[t, 1])
             positions.append((base - lo_row, int(left) - lo_col))
@@ -196,7 +196,7 @@ def initial_lattice(scenario: Scenario, seed: int) -> tuple[LatticeState, Worksp
     for gi, g in enumerate(scenario.particles):
         ids = list(range(starts[gi], starts[gi + 1]))
         if method == "explicit":
-            for j, (p, (row, col)) in enumerate(zip(ids, g.positions)):
+            for j, (p, (row, col)) in enumerate(zip(ids, g.positions, strict=True)):
                 placements.append((p, row, col, f"particles[{gi}].positions[{j}]"))
         elif method == "layered" and g.r2 > 0:
             floor_ids.extend(ids)
@@ -204,7 +204,9 @@ def initial_lattice(scenario: Scenario, seed: int) -> tuple[LatticeState, Worksp
             to_pour.extend(ids)
     if floor_ids:
         kinds = [int(state.kind[p]) for p in floor_ids]
-        for p, (row, col) in zip(floor_ids, floor_positions(scenario, work.tables, kinds)):
+        for p, (row, col) in zip(
+            floor_ids, floor_positions(scenario, work.tables, kinds), strict=True
+        ):
             placements.append((p, row, col, "particles (layered on the floor)"))
     for p, row, col, what in placements:
         place(state, work.tables, p, row + 1, col + 1, f"{scenario.source}: {what}")

@@ -1,0 +1,63 @@
+"""Helpers shared by the tests: a small scenario and the invariant checks of a lattice."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from seg_env import Simulation
+from seg_env.engine import kernels
+
+#: A small mixed bed: fast enough for hypothesis, every species kind present.
+SMALL_MIXED = {
+    "name": "small_mixed",
+    "container": {
+        "width": 22,
+        "height": 24,
+        "headroom": 6,
+        "profile": {"shape": "parabolic", "amplitude": 3, "edge_ratio": 0.34},
+    },
+    "particles": [
+        {"species": "small", "count": 150},
+        {"species": "medium", "count": 2},
+        {"species": "large", "count": 1},
+    ],
+    "initial": {"method": "layered", "pour_rate": 6},
+    "cycles": 20,
+}
+
+
+def check_invariants(sim: Simulation, walls: np.ndarray, cells_per_species: dict) -> None:
+    """Raise AssertionError unless the state is a valid packing of rigid particles."""
+    s = sim.state
+    t = sim._work.tables
+    owner = s.owner
+    # walls intact, and nothing but walls on them
+    assert np.array_equal(owner == kernels.WALL, walls)
+    # every particle is an exact translation of its template: its cells are precisely the
+    # disk around its centre (so no cell holds two particles: a cell stores one owner)
+    counted = np.bincount(owner[owner >= 0].ravel(), minlength=s.kind.shape[0])
+    for p in range(s.kind.shape[0]):
+        r, c = (int(v) for v in s.centre[p])
+        k = int(s.kind[p])
+        offs = t.cells[k, r & 1, : t.ncells[k]]
+        assert np.all(owner[offs[:, 0] + r, offs[:, 1] + c] == p), f"particle {p} broken"
+        assert counted[p] == t.ncells[k], f"particle {p} has {counted[p]} cells"
+    # the grid holds nothing outside the container: particles only on inner / headroom cells
+    inside = np.zeros_like(walls)
+    inside[1:-1, 1:-1] = True
+    assert not np.any((owner >= 0) & ~inside)
+    # species cell counts constant
+    snap = sim.snapshot()
+    got = {
+        int(k): int(v) for k, v in zip(*np.unique(snap["species"], return_counts=True), strict=True)
+    }
+    assert {k: v for k, v in got.items() if k > 0} == cells_per_species
+
+
+def reference_counts(sim: Simulation) -> tuple[np.ndarray, dict]:
+    """Wall mask and cells per species of a fresh simulation, to check against later."""
+    snap = sim.snapshot()
+    got = {
+        int(k): int(v) for k, v in zip(*np.unique(snap["species"], return_counts=True), strict=True)
+    }
+    return sim.state.owner == kernels.WALL, {k: v for k, v in got.items() if k > 0}

@@ -1,0 +1,57 @@
+"""Particles are never created, destroyed or overlapped, whatever the lift profile."""
+
+import numpy as np
+from helpers import SMALL_MIXED, check_invariants, reference_counts
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from seg_env import Simulation, load_scenario
+
+WIDTH = SMALL_MIXED["container"]["width"]
+HEADROOM = SMALL_MIXED["container"]["headroom"]
+_START = {}
+
+
+def start(seed: int) -> Simulation:
+    """A settled small mixed bed (the initial beds are cached per seed)."""
+    if seed not in _START:
+        _START[seed] = Simulation(load_scenario(SMALL_MIXED), seed=seed)
+    sim = Simulation.__new__(Simulation)
+    sim.__dict__.update(_START[seed].__dict__)
+    sim.set_state(_START[seed].get_state())
+    return sim
+
+
+lift_profiles = st.one_of(
+    st.lists(st.integers(0, HEADROOM), min_size=WIDTH, max_size=WIDTH),
+    st.sampled_from(
+        [
+            [HEADROOM] * WIDTH,  # everything as high as allowed
+            [0] * WIDTH,
+            [HEADROOM, 0] * (WIDTH // 2),  # alternating columns
+            [0] * (WIDTH // 2) + [HEADROOM] * (WIDTH - WIDTH // 2),  # a step
+            [1] * WIDTH,  # odd lifts need the half-cell shift
+        ]
+    ),
+)
+
+
+@settings(deadline=None, max_examples=60)
+@given(seed=st.integers(0, 7), profiles=st.lists(lift_profiles, min_size=1, max_size=6))
+def test_invariants_hold_after_every_cycle(seed, profiles):
+    sim = start(seed)
+    walls, cells = reference_counts(sim)
+    check_invariants(sim, walls, cells)
+    for lift in profiles:
+        sim.run_cycle(np.array(lift))
+        check_invariants(sim, walls, cells)
+
+
+def test_invariants_over_a_long_run_of_the_paper_scenario():
+    sim = Simulation("fig15_large", seed=3)
+    walls, cells = reference_counts(sim)
+    rng = np.random.default_rng(0)
+    for k in range(60):
+        lift = rng.integers(0, sim.scenario.container.headroom + 1, sim.width) if k % 2 else None
+        sim.run_cycle(lift)
+        check_invariants(sim, walls, cells)

@@ -1,0 +1,73 @@
+"""The numba kernels agree, draw for draw, with the slow pure-Python reference."""
+
+import numpy as np
+import pytest
+from helpers import SMALL_MIXED
+
+from seg_env import Simulation, load_scenario
+from seg_env.engine import kernels
+from seg_env.engine.reference import ReferenceLattice
+from seg_env.engine.state import STATE_FIELDS, species_r2
+
+
+def kernel_substep(sim: Simulation) -> None:
+    s, w, t = sim.state, sim._work, sim._work.tables
+    d = sim.scenario.dynamics
+    kernels.settle(
+        s.owner, w.stamp, s.counters, s.centre, s.kind, s.vdir, s.speed, s.rng, t.cells,
+        t.ncells, t.lead, t.nlead, t.trail, t.ntrail, t.mass, d.restitution, d.friction,
+        d.max_speed, 1, 1, w.active, w.move,
+    )  # fmt: skip
+
+
+def kernel_lift(sim: Simulation, lift: np.ndarray, shift: int) -> None:
+    s, w, t = sim.state, sim._work, sim._work.tables
+    kernels.lift_bed(s.owner, s.centre, s.kind, s.vdir, s.speed, t.cells, t.ncells, t.extent,
+                     lift, shift, w.order)  # fmt: skip
+
+
+def reference_of(sim: Simulation) -> ReferenceLattice:
+    d = sim.scenario.dynamics
+    return ReferenceLattice(sim.state, species_r2(sim.scenario), d.restitution, d.friction,
+                            d.max_speed)  # fmt: skip
+
+
+def assert_same(sim: Simulation, ref: ReferenceLattice, when: str) -> None:
+    mine = sim.state
+    theirs = ref.to_state()
+    for key in STATE_FIELDS:
+        assert np.array_equal(getattr(mine, key), getattr(theirs, key)), f"{key} differs {when}"
+
+
+def scenario(width: int, small: int, friction: float, restitution: float) -> dict:
+    data = {**SMALL_MIXED, "dynamics": {"friction": friction, "restitution": restitution}}
+    data["container"] = {**SMALL_MIXED["container"], "width": width}
+    data["particles"] = [dict(g) for g in SMALL_MIXED["particles"]]
+    data["particles"][0]["count"] = small
+    return data
+
+
+@pytest.mark.parametrize(
+    ("seed", "width", "small", "friction", "restitution"),
+    [(0, 22, 150, 0.2, 0.5), (1, 16, 90, 0.0, 0.9), (2, 22, 120, 0.5, 1.0), (3, 18, 60, 0.1, 0.7)],
+)
+def test_kernels_match_the_reference_step_by_step(seed, width, small, friction, restitution):
+    sim = Simulation(load_scenario(scenario(width, small, friction, restitution)), seed=seed)
+    rng = np.random.default_rng(seed)
+    checked_collisions = 0
+    for cycle in range(4):
+        lift = rng.integers(0, sim.scenario.container.headroom + 1, sim.width).astype(np.int64)
+        shift = 1 if cycle % 2 == 0 else -1
+        ref = reference_of(sim)
+        ref.lift(lift, shift)
+        kernel_lift(sim, lift, shift)
+        assert_same(sim, ref, f"after the lift of cycle {cycle}")
+        for k in range(200):
+            before = sim.state.speed.copy()
+            ref.substep()
+            kernel_substep(sim)
+            assert_same(sim, ref, f"after sub-step {k} of cycle {cycle}")
+            checked_collisions += int(np.sum((sim.state.speed > 0) & (sim.state.speed < before)))
+            if np.all(sim.state.vdir == kernels.REST):
+                break
+    assert checked_collisions > 0, "the comparison must cover rebounds"

@@ -1,5 +1,7 @@
 """Every scenario's bed comes to rest, and a cycle without lift moves nothing."""
 
+import re
+
 import numpy as np
 import pytest
 
@@ -63,3 +65,37 @@ def test_poured_pile_fills_from_the_floor():
     assert heights.min() == 1
     # 5000 cells in 100 columns: a dense bed about 50 rows deep
     assert 48 <= heights.max() <= 70
+
+
+def explicit(positions_small, positions_medium) -> dict:
+    return {
+        "name": "explicit_box",
+        "container": {"width": 20, "height": 20, "headroom": 4},
+        "particles": [
+            {"species": "small", "positions": positions_small},
+            {"species": "medium", "positions": positions_medium},
+        ],
+        "initial": {"method": "explicit"},
+    }
+
+
+def test_explicit_positions_are_placed_then_settle():
+    sim = Simulation(explicit([[0, 0], [0, 1], [10, 15]], [[3, 8]]), seed=0)
+    centres = sim.state.centre - 1  # inner coordinates
+    assert centres[0].tolist() == [0, 0] and centres[1].tolist() == [0, 1]
+    assert centres[3].tolist() == [3, 8]  # the medium was put on the floor: it stays
+    assert centres[2, 0] == 0  # the small one dropped from row 10 to the floor
+    assert np.all(sim.state.vdir == kernels.REST)
+
+
+@pytest.mark.parametrize(
+    ("small", "medium", "where"),
+    [
+        ([[0, 0], [0, 0]], [[3, 8]], "particles[0].positions[1]"),  # two on one cell
+        ([[3, 8]], [[3, 8]], "particles[1].positions[0]"),  # inside the medium
+        ([[0, 25]], [[3, 8]], "particles[0].positions[0]"),  # beyond the wall
+    ],
+)
+def test_bad_explicit_positions_are_rejected(small, medium, where):
+    with pytest.raises(ValueError, match=re.escape(where)):
+        Simulation(explicit(small, medium), seed=0)

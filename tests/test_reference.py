@@ -7,17 +7,11 @@ from helpers import SMALL_MIXED
 from seg_env import Simulation, load_scenario
 from seg_env.engine import kernels
 from seg_env.engine.reference import ReferenceLattice
-from seg_env.engine.state import STATE_FIELDS, species_r2
+from seg_env.engine.state import STATE_FIELDS, settle, species_r2
 
 
 def kernel_substep(sim: Simulation) -> None:
-    s, w, t = sim.state, sim._work, sim._work.tables
-    d = sim.scenario.dynamics
-    kernels.settle(
-        s.owner, w.stamp, s.counters, s.centre, s.kind, s.vdir, s.speed, s.rng, t.cells,
-        t.ncells, t.lead, t.nlead, t.trail, t.ntrail, t.mass, d.restitution, d.friction,
-        d.max_speed, 1, 1, w.active, w.move,
-    )  # fmt: skip
+    settle(sim.state, sim._work, sim.scenario.dynamics, 1, 1)
 
 
 def kernel_lift(sim: Simulation, lift: np.ndarray, shift: int) -> None:

@@ -7,16 +7,11 @@ import pytest
 
 from seg_env import Simulation, available_scenarios, load_scenario
 from seg_env.engine import kernels
+from seg_env.engine.state import settle
 
 
 def step_once(sim: Simulation) -> tuple[int, int, bool]:
-    s, w, t = sim.state, sim._work, sim._work.tables
-    d = sim.scenario.dynamics
-    return kernels.settle(
-        s.owner, w.stamp, s.counters, s.centre, s.kind, s.vdir, s.speed, s.rng, t.cells,
-        t.ncells, t.lead, t.nlead, t.trail, t.ntrail, t.mass, d.restitution, d.friction,
-        d.max_speed, 1, 1, w.active, w.move,
-    )  # fmt: skip
+    return settle(sim.state, sim._work, sim.scenario.dynamics, 1, 1)
 
 
 @pytest.mark.parametrize("name", available_scenarios())

@@ -33,19 +33,44 @@ THIRD_PI = math.pi / 3.0
 ON_LATTICE_TOL = 1e-6  # |rebound angle - lattice angle| / 60 degrees below which it is on-lattice
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
+def neighbour(r, c, d):
+    """Grid cell one step from ``(r, c)`` in lattice direction ``d``."""
+    par = r & 1
+    if d == E:
+        return r, c + 1
+    if d == W:
+        return r, c - 1
+    if d == NE:
+        return r + 1, c + par
+    if d == NW:
+        return r + 1, c - 1 + par
+    if d == SE:
+        return r - 1, c + par
+    return r - 1, c - 1 + par  # SW
+
+
+@njit(cache=True)
 def edge_vacant(owner, r, c, par, t, d, lead, nlead):
     """True when every cell a move of direction ``d`` enters is VOID."""
-    for k in range(nlead[t, par, d]):
+    n = nlead[t, par, d]
+    if n == 1:  # a single-cell particle: the neighbour itself
+        nr, nc = neighbour(r, c, d)
+        return owner[nr, nc] == VOID
+    for k in range(n):
         if owner[r + lead[t, par, d, k, 0], c + lead[t, par, d, k, 1]] != VOID:
             return False
     return True
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def edge_unclaimed(stamp, now, r, c, par, t, d, lead, nlead):
     """True when no cell a move of direction ``d`` enters was claimed in this sub-step."""
-    for k in range(nlead[t, par, d]):
+    n = nlead[t, par, d]
+    if n == 1:
+        nr, nc = neighbour(r, c, d)
+        return stamp[nr, nc] != now
+    for k in range(n):
         if stamp[r + lead[t, par, d, k, 0], c + lead[t, par, d, k, 1]] == now:
             return False
     return True
@@ -74,7 +99,7 @@ def rebound_direction(ideal_turns, rng):
     return (k0 + 1) % 6
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def collide(p, d, owner, centre, kind, vdir, speed, rng, lead, nlead, ncells, mass,
             restitution, friction):  # fmt: skip
     """Velocity change of particle ``p`` whose move ``d`` (a direction or FALL) is blocked.
@@ -126,9 +151,27 @@ def collide(p, d, owner, centre, kind, vdir, speed, rng, lead, nlead, ncells, ma
 
 
 @njit(cache=True)
+def wake_above(owner, awake, r, c):
+    """Mark for a support check the particles on the NE and NW neighbours of a vacated cell:
+    the only ones whose SW or SE move that cell can free."""
+    par = r & 1
+    o = owner[r + 1, c + par]
+    if o >= 0:
+        awake[o] = 1
+    o = owner[r + 1, c - 1 + par]
+    if o >= 0:
+        awake[o] = 1
+
+
+@njit(cache=True, inline="always")
 def substep(owner, stamp, now, centre, kind, vdir, speed, rng, cells, ncells, lead, nlead,
-            trail, ntrail, mass, restitution, friction, max_speed, active, move):  # fmt: skip
+            trail, ntrail, mass, restitution, friction, max_speed, active, move,
+            awake):  # fmt: skip
     """One synchronous sub-step; returns ``(n_active, n_moved)``.
+
+    ``awake`` (N,) uint8 marks the particles to look at: every moving one and every resting one
+    whose support may have changed (set by :func:`wake_above`; any superset gives the same
+    result, so it is scratch, not state).
 
     1. In id order, each resting particle checks its support (both its SW and SE moves are
        blocked); an unsupported one starts to fall. Moving particles are *active*.
@@ -141,18 +184,29 @@ def substep(owner, stamp, now, centre, kind, vdir, speed, rng, cells, ncells, le
     4. All won moves are applied; speeds follow gravity (up and sideways lose one per step,
        down gains one up to ``max_speed``; an upward or sideways particle turns to FALL at 0).
     """
+    n_awake = 0
+    for p in range(centre.shape[0]):  # branch-free gather of the awake ids, in id order
+        active[n_awake] = p
+        n_awake += awake[p]
     n_active = 0
-    for p in range(centre.shape[0]):
+    for i in range(n_awake):
+        p = active[i]
         r = centre[p, 0]
         if r < 0:
+            awake[p] = 0
             continue
         if vdir[p] == REST:
             c = centre[p, 1]
             par = r & 1
             t = kind[p]
-            if not edge_vacant(owner, r, c, par, t, SW, lead, nlead) and not edge_vacant(
-                owner, r, c, par, t, SE, lead, nlead
-            ):
+            if ncells[t] == 1:  # single cell: its SW and SE neighbours, side by side
+                supported = owner[r - 1, c - 1 + par] != VOID and owner[r - 1, c + par] != VOID
+            else:
+                supported = not edge_vacant(owner, r, c, par, t, SW, lead, nlead) and not (
+                    edge_vacant(owner, r, c, par, t, SE, lead, nlead)
+                )
+            if supported:
+                awake[p] = 0
                 continue
             vdir[p] = FALL
             speed[p] = 0
@@ -171,26 +225,46 @@ def substep(owner, stamp, now, centre, kind, vdir, speed, rng, cells, ncells, le
         par = r & 1
         t = kind[p]
         d = vdir[p]
+        single = ncells[t] == 1
         if d == FALL:
-            free_sw = edge_vacant(owner, r, c, par, t, SW, lead, nlead)
-            free_se = edge_vacant(owner, r, c, par, t, SE, lead, nlead)
+            if single:
+                free_sw = owner[r - 1, c - 1 + par] == VOID
+                free_se = owner[r - 1, c + par] == VOID
+            else:
+                free_sw = edge_vacant(owner, r, c, par, t, SW, lead, nlead)
+                free_se = edge_vacant(owner, r, c, par, t, SE, lead, nlead)
             if free_sw and free_se:
                 step = SW if rand_below(rng, 2) == 0 else SE
             elif free_sw:
                 step = SW
             elif free_se:
                 step = SE
+            elif speed[p] == 0:  # blocked before it fell: at rest (what collide gives)
+                vdir[p] = REST
+                continue
             else:
                 collide(p, d, owner, centre, kind, vdir, speed, rng, lead, nlead, ncells, mass,
                         restitution, friction)  # fmt: skip
                 continue
+        elif single:
+            nr, nc = neighbour(r, c, d)
+            if owner[nr, nc] != VOID:
+                collide(p, d, owner, centre, kind, vdir, speed, rng, lead, nlead, ncells, mass,
+                        restitution, friction)  # fmt: skip
+                continue
+            step = d
         elif edge_vacant(owner, r, c, par, t, d, lead, nlead):
             step = d
         else:
             collide(p, d, owner, centre, kind, vdir, speed, rng, lead, nlead, ncells, mass,
                     restitution, friction)  # fmt: skip
             continue
-        if edge_unclaimed(stamp, now, r, c, par, t, step, lead, nlead):
+        if single:
+            nr, nc = neighbour(r, c, step)
+            if stamp[nr, nc] != now:
+                stamp[nr, nc] = now
+                move[i] = step
+        elif edge_unclaimed(stamp, now, r, c, par, t, step, lead, nlead):
             for k in range(nlead[t, par, step]):
                 stamp[r + lead[t, par, step, k, 0], c + lead[t, par, step, k, 1]] = now
             move[i] = step
@@ -204,21 +278,26 @@ def substep(owner, stamp, now, centre, kind, vdir, speed, rng, cells, ncells, le
         c = centre[p, 1]
         par = r & 1
         t = kind[p]
-        for k in range(ntrail[t, par, step]):
-            owner[r + trail[t, par, step, k, 0], c + trail[t, par, step, k, 1]] = VOID
-        for k in range(nlead[t, par, step]):
-            owner[r + lead[t, par, step, k, 0], c + lead[t, par, step, k, 1]] = p
-        # the centre is the template's own cell (0, 0): one step of the centre
-        if step == E:
-            centre[p, 1] = c + 1
-        elif step == W:
-            centre[p, 1] = c - 1
+        nr, nc = neighbour(r, c, step)  # the centre is the disk's own cell (0, 0)
+        if ncells[t] == 1:
+            owner[r, c] = VOID
+            owner[nr, nc] = p
+            above = owner[r + 1, c + par]  # wake the particles on the NE and NW neighbours
+            if above >= 0:
+                awake[above] = 1
+            above = owner[r + 1, c - 1 + par]
+            if above >= 0:
+                awake[above] = 1
         else:
-            centre[p, 0] = r + (1 if step == NE or step == NW else -1)
-            if step == NE or step == SE:
-                centre[p, 1] = c + par
-            else:
-                centre[p, 1] = c - 1 + par
+            for k in range(ntrail[t, par, step]):
+                vr = r + trail[t, par, step, k, 0]
+                vc = c + trail[t, par, step, k, 1]
+                owner[vr, vc] = VOID
+                wake_above(owner, awake, vr, vc)
+            for k in range(nlead[t, par, step]):
+                owner[r + lead[t, par, step, k, 0], c + lead[t, par, step, k, 1]] = p
+        centre[p, 0] = nr
+        centre[p, 1] = nc
         d = vdir[p]
         if d == FALL or d == SW or d == SE:
             if speed[p] < max_speed:
@@ -235,7 +314,7 @@ def substep(owner, stamp, now, centre, kind, vdir, speed, rng, cells, ncells, le
 @njit(cache=True)
 def settle(owner, stamp, counters, centre, kind, vdir, speed, rng, cells, ncells, lead, nlead,
            trail, ntrail, mass, restitution, friction, max_speed, quiet_substeps, max_substeps,
-           active, move):  # fmt: skip
+           active, move, awake):  # fmt: skip
     """Sub-steps until no particle is active (at rest: absorbing), ``quiet_substeps`` sub-steps
     in a row move nothing, or ``max_substeps`` is reached; returns
     ``(substeps, moves, at_rest)``."""
@@ -243,11 +322,12 @@ def settle(owner, stamp, counters, centre, kind, vdir, speed, rng, cells, ncells
     moves = 0
     n = 0
     at_rest = False
+    awake[:] = 1  # the lift (or a new state) may have changed any support
     while n < max_substeps:
         counters[1] += 1
         n_active, n_moved = substep(owner, stamp, counters[1], centre, kind, vdir, speed, rng,
                                     cells, ncells, lead, nlead, trail, ntrail, mass, restitution,
-                                    friction, max_speed, active, move)  # fmt: skip
+                                    friction, max_speed, active, move, awake)  # fmt: skip
         n += 1
         moves += n_moved
         if n_active == 0:
@@ -270,7 +350,8 @@ def lift_bed(owner, centre, kind, vdir, speed, cells, ncells, extent, lift, shif
     Particles are taken by their lowest row, highest first (ties by id), so anything resting
     on a particle has moved before it. Each lift is cut back to the largest that lands on free
     cells inside the grid. An odd lift also moves half a cell sideways: East for ``shift`` = 1,
-    West for -1. Lifted particles start to FALL at speed 0. Returns ``(n_lifted, rows_lost)``.
+    West for -1. Lifted particles are left at rest, speed 0:
+    each falls as soon as nothing supports it. Returns ``(n_lifted, rows_lost)``.
     """
     height = owner.shape[0]
     n = centre.shape[0]
@@ -321,7 +402,7 @@ def lift_bed(owner, centre, kind, vdir, speed, cells, ncells, extent, lift, shif
                     owner[nr + cells[t, npar, k, 0], nc + cells[t, npar, k, 1]] = p
                 centre[p, 0] = nr
                 centre[p, 1] = nc
-                vdir[p] = FALL
+                vdir[p] = REST  # held: it falls once unsupported
                 speed[p] = 0
                 got = rows
                 break
@@ -334,7 +415,7 @@ def lift_bed(owner, centre, kind, vdir, speed, cells, ncells, extent, lift, shif
 @njit(cache=True)
 def pour(owner, stamp, counters, centre, kind, vdir, speed, rng, cells, ncells, lead, nlead,
          trail, ntrail, extent, mass, restitution, friction, max_speed, queue, rate, top_row,
-         inner_width, max_substeps, active, move):  # fmt: skip
+         inner_width, max_substeps, active, move, awake):  # fmt: skip
     """Drop the particles of ``queue`` (ids, in order) from the top until all rest.
 
     Each sub-step up to ``rate`` particles are placed, in queue order, with their top cell on
@@ -344,6 +425,7 @@ def pour(owner, stamp, counters, centre, kind, vdir, speed, rng, cells, ncells, 
     """
     placed = 0
     n = 0
+    awake[:] = 1
     while n < max_substeps:
         for _ in range(rate):
             if placed >= queue.shape[0]:
@@ -368,13 +450,32 @@ def pour(owner, stamp, counters, centre, kind, vdir, speed, rng, cells, ncells, 
             centre[p, 1] = c
             vdir[p] = FALL
             speed[p] = 0
+            awake[p] = 1
             placed += 1
         counters[1] += 1
         n_active, _ = substep(owner, stamp, counters[1], centre, kind, vdir, speed, rng, cells,
                               ncells, lead, nlead, trail, ntrail, mass, restitution, friction,
-                              max_speed, active, move)  # fmt: skip
+                              max_speed, active, move, awake)  # fmt: skip
         n += 1
         if placed >= queue.shape[0] and n_active == 0:
             break
     counters[2] += n
     return n, placed
+
+
+@njit(cache=True)
+def tap_cycle(owner, stamp, counters, centre, kind, vdir, speed, rng, cells, ncells, lead, nlead,
+              trail, ntrail, extent, mass, restitution, friction, max_speed, quiet_substeps,
+              max_substeps, lift, active, move, awake, order):  # fmt: skip
+    """One tapping cycle: :func:`lift_bed` (half-cell shift East on even cycles, West on odd
+    ones), then :func:`settle`; counts the cycle. Returns
+    ``(substeps, moves, at_rest, lifted, rows_lost)``."""
+    shift = 1 if counters[0] % 2 == 0 else -1
+    lifted, rows_lost = lift_bed(owner, centre, kind, vdir, speed, cells, ncells, extent, lift,
+                                 shift, order)  # fmt: skip
+    n, moves, at_rest = settle(owner, stamp, counters, centre, kind, vdir, speed, rng, cells,
+                               ncells, lead, nlead, trail, ntrail, mass, restitution, friction,
+                               max_speed, quiet_substeps, max_substeps, active, move,
+                               awake)  # fmt: skip
+    counters[0] += 1
+    return n, moves, at_rest, lifted, rows_lost

@@ -168,7 +168,7 @@ class ReferenceLattice:
                     for c in cells:
                         self.occupant[c] = p
                     self.centre[p] = target
-                    self.vdir[p], self.speed[p] = FALL, 0
+                    self.vdir[p], self.speed[p] = REST, 0
                     break
 
     def to_state(self) -> LatticeState:

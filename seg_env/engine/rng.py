@@ -32,7 +32,7 @@ def seed_stream(seed: int, lattice: int = 0) -> np.ndarray:
     return np.array([mix64(mix64(int(seed)) ^ mix64(GOLDEN * (int(lattice) + 1)))], np.uint64)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def next_u64(rng: np.ndarray) -> np.uint64:
     """Advance the stream and return 64 random bits."""
     s = rng[0] + np.uint64(GOLDEN)
@@ -42,13 +42,13 @@ def next_u64(rng: np.ndarray) -> np.uint64:
     return z ^ (z >> np.uint64(31))
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def rand_below(rng: np.ndarray, n: int) -> int:
     """An integer in ``[0, n)`` (multiply-shift on the high 32 bits; n < 2**32)."""
     return np.int64(((next_u64(rng) >> np.uint64(32)) * np.uint64(n)) >> np.uint64(32))
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def rand_unit(rng: np.ndarray) -> float:
     """A float in ``[0, 1)`` with 53 random bits."""
     return np.float64(next_u64(rng) >> np.uint64(11)) * UNIT

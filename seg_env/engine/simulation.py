@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 
 from seg_env.engine import kernels
-from seg_env.engine.state import STATE_FIELDS, LatticeState, initial_lattice
+from seg_env.engine.state import STATE_FIELDS, LatticeState, initial_lattice, tap
 from seg_env.scenario import Scenario, load_scenario
 
 
@@ -42,6 +42,7 @@ class Simulation:
         self._state, self._work = initial_lattice(self.scenario, seed)
         sid = np.array([g.species_id for g in self.scenario.particles for _ in range(g.count)])
         self._particle_species = sid.astype(np.int32)
+        self._default_lift = np.ascontiguousarray(self.scenario.lift_profile(), np.int64)
 
     # ------------------------------------------------------------------ stepping
 
@@ -56,8 +57,8 @@ class Simulation:
         return self.scenario.container.width
 
     def default_lift(self) -> np.ndarray:
-        """The scenario's lift profile per inner column, rows."""
-        return self.scenario.lift_profile()
+        """The scenario's lift profile per inner column, rows (a copy)."""
+        return self._default_lift.copy()
 
     def check_lift(self, lift: Any) -> np.ndarray:
         """``lift`` as an int64 array of one whole number of rows per inner column."""
@@ -79,29 +80,15 @@ class Simulation:
     def run_cycle(self, lift: Any = None) -> CycleStats:
         """Lift the bed by ``lift`` (rows per inner column; default: the scenario's profile),
         then let it fall until it rests, is quiet for K sub-steps, or the cap is hit."""
-        lift = self.default_lift() if lift is None else self.check_lift(lift)
-        s = self._state
-        w = self._work
-        t = w.tables
-        dyn = self.scenario.dynamics
-        shift = 1 if s.counters[0] % 2 == 0 else -1  # odd lifts alternate East / West
-        lifted, lost = kernels.lift_bed(
-            s.owner, s.centre, s.kind, s.vdir, s.speed, t.cells, t.ncells, t.extent, lift,
-            shift, w.order,
-        )  # fmt: skip
-        n, moves, at_rest = kernels.settle(
-            s.owner, w.stamp, s.counters, s.centre, s.kind, s.vdir, s.speed, s.rng, t.cells,
-            t.ncells, t.lead, t.nlead, t.trail, t.ntrail, t.mass, dyn.restitution, dyn.friction,
-            dyn.max_speed, dyn.quiet_substeps, dyn.max_substeps, w.active, w.move,
-        )  # fmt: skip
-        s.counters[0] += 1
+        lift = self._default_lift if lift is None else self.check_lift(lift)
+        n, moves, at_rest, lifted, lost = tap(self._state, self._work, self.scenario.dynamics, lift)
         return CycleStats(
             cycle=self.cycle,
-            substeps=int(n),
-            moves=int(moves),
-            at_rest=bool(at_rest),
-            lifted=int(lifted),
-            rows_lost=int(lost),
+            substeps=n,
+            moves=moves,
+            at_rest=at_rest,
+            lifted=lifted,
+            rows_lost=lost,
         )
 
     def run(self, cycles: int, lift: Any = None) -> list[CycleStats]:

@@ -16,7 +16,7 @@ import numpy as np
 from seg_env.engine import kernels
 from seg_env.engine.rng import PyStream, seed_stream
 from seg_env.engine.templates import ShapeTables, shape_tables
-from seg_env.scenario import BUILTIN_SPECIES, Scenario
+from seg_env.scenario import BUILTIN_SPECIES, Dynamics, Scenario
 
 STATE_FIELDS = {  # name -> dtype of the arrays that make up a lattice's exact state
     "owner": np.int32,
@@ -86,6 +86,7 @@ class Workspace:
         self.active = np.zeros(n, np.int32)
         self.move = np.zeros(n, np.int32)
         self.order = np.zeros(n, np.int32)
+        self.awake = np.ones(n, np.uint8)
 
     def fresh_stamp(self) -> None:
         """Forget the claims of earlier sub-steps (after a state was set)."""
@@ -141,15 +142,36 @@ def floor_positions(scenario: Scenario, tables: ShapeTables, kinds: list[int]) -
     return positions
 
 
-def _settle(state: LatticeState, work: Workspace, scenario: Scenario, cap: int) -> bool:
+def settle(
+    state: LatticeState, work: Workspace, dyn: Dynamics, quiet_substeps: int, max_substeps: int
+) -> tuple[int, int, bool]:
+    """Sub-steps until the bed rests (see :func:`kernels.settle`): (sub-steps, moves, at rest)."""
     t = work.tables
-    dyn = scenario.dynamics
-    _, _, at_rest = kernels.settle(
+    n, moves, at_rest = kernels.settle(
         state.owner, work.stamp, state.counters, state.centre, state.kind, state.vdir,
         state.speed, state.rng, t.cells, t.ncells, t.lead, t.nlead, t.trail, t.ntrail, t.mass,
-        dyn.restitution, dyn.friction, dyn.max_speed, cap, cap, work.active, work.move,
+        dyn.restitution, dyn.friction, dyn.max_speed, quiet_substeps, max_substeps, work.active,
+        work.move, work.awake,
     )  # fmt: skip
-    return bool(at_rest)
+    return int(n), int(moves), bool(at_rest)
+
+
+def tap(
+    state: LatticeState, work: Workspace, dyn: Dynamics, lift: np.ndarray
+) -> tuple[int, int, bool, int, int]:
+    """One cycle (see :func:`kernels.tap_cycle`): (sub-steps, moves, at rest, lifted, rows lost)."""
+    t = work.tables
+    n, moves, at_rest, lifted, lost = kernels.tap_cycle(
+        state.owner, work.stamp, state.counters, state.centre, state.kind, state.vdir,
+        state.speed, state.rng, t.cells, t.ncells, t.lead, t.nlead, t.trail, t.ntrail, t.extent,
+        t.mass, dyn.restitution, dyn.friction, dyn.max_speed, dyn.quiet_substeps,
+        dyn.max_substeps, lift, work.active, work.move, work.awake, work.order,
+    )  # fmt: skip
+    return int(n), int(moves), bool(at_rest), int(lifted), int(lost)
+
+
+def _settle(state: LatticeState, work: Workspace, scenario: Scenario, cap: int) -> bool:
+    return settle(state, work, scenario.dynamics, cap, cap)[2]
 
 
 def _pour(state: LatticeState, work: Workspace, scenario: Scenario, queue: np.ndarray) -> None:
@@ -162,7 +184,7 @@ def _pour(state: LatticeState, work: Workspace, scenario: Scenario, queue: np.nd
         state.speed, state.rng, t.cells, t.ncells, t.lead, t.nlead, t.trail, t.ntrail, t.extent,
         t.mass, dyn.restitution, dyn.friction, dyn.max_speed, queue.astype(np.int32),
         init.pour_rate, top_row, scenario.container.width, init.max_substeps, work.active,
-        work.move,
+        work.move, work.awake,
     )  # fmt: skip
     if placed < queue.shape[0]:
         raise ValueError(

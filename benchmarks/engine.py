@@ -1,0 +1,121 @@
+"""Engine speed on the paper's default scene (`make bench`).
+
+Prints, measured in this one run on one core: cycles/s of `Simulation.run_cycle` on
+`fig14_medium` with its wall-friction profile, sub-steps per cycle, ns per particle-sub-step,
+the same figures for a bare numba kernel that only reads every cell and its six neighbours for
+the same number of sub-steps, and the ratio of the two (rounds interleaved; medians). Then the
+cold start: a fresh process with an empty numba cache building `Simulation(...)` and running
+its first cycle.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+
+import numpy as np
+from numba import njit
+
+from seg_env import Simulation
+
+TARGET_CYCLES_PER_S = 3000  # per core; the aim is 5000
+TARGET_RATIO = 3.0  # engine time / bare-kernel time; the aim is 1.5
+TARGET_COLD_S = 30.0
+
+
+@njit(cache=True)
+def bare_neighbour_reads(owner: np.ndarray, substeps: int) -> int:
+    """Read every inner cell and its six neighbours, ``substeps`` times (the floor of cost)."""
+    height, width = owner.shape
+    total = 0
+    for _ in range(substeps):
+        for r in range(1, height - 1):
+            par = r & 1
+            for c in range(1, width - 1):
+                n = owner[r, c] >= 0
+                n += owner[r, c + 1] >= 0
+                n += owner[r, c - 1] >= 0
+                n += owner[r + 1, c + par] >= 0
+                n += owner[r + 1, c - 1 + par] >= 0
+                n += owner[r - 1, c + par] >= 0
+                n += owner[r - 1, c - 1 + par] >= 0
+                total += n
+        owner[1, 1] = owner[1, 1]  # keep the array live between passes
+    return total
+
+
+def measure(cycles: int, rounds: int, seed: int) -> dict:
+    sim = Simulation("fig14_medium", seed=seed)
+    sim.run(20)  # warm-up: compiled kernels, an excited bed
+    bare_neighbour_reads(sim.state.owner.copy(), 1)
+    n_particles = sim.state.kind.shape[0]
+    sim_times, bare_times, substeps = [], [], []
+    for _ in range(rounds):
+        start = sim.state.counters[2]
+        t0 = time.perf_counter()
+        sim.run(cycles)
+        sim_times.append(time.perf_counter() - t0)
+        n = int(sim.state.counters[2] - start)
+        substeps.append(n)
+        grid = sim.state.owner.copy()
+        t0 = time.perf_counter()
+        bare_neighbour_reads(grid, n)
+        bare_times.append(time.perf_counter() - t0)
+    ratios = [a / b for a, b in zip(sim_times, bare_times, strict=True)]
+    sim_t = statistics.median(sim_times)
+    bare_t = statistics.median(bare_times)
+    n_sub = statistics.median(substeps)
+    return {
+        "particles": n_particles,
+        "cycles_per_s": cycles / sim_t,
+        "substeps_per_cycle": n_sub / cycles,
+        "ns_per_particle_substep": sim_t / (n_sub * n_particles) * 1e9,
+        "bare_ns_per_particle_substep": bare_t / (n_sub * n_particles) * 1e9,
+        "ratio": statistics.median(ratios),
+    }
+
+
+def cold_start() -> float:
+    code = (
+        "import time; t=time.perf_counter(); from seg_env import Simulation; "
+        "s=Simulation('fig14_medium', seed=0); s.run_cycle(); print(time.perf_counter()-t)"
+    )
+    with tempfile.TemporaryDirectory() as cache:
+        env = {**os.environ, "NUMBA_CACHE_DIR": cache}
+        out = subprocess.run(
+            [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True
+        )
+    return float(out.stdout.strip().splitlines()[-1])
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--cycles", type=int, default=300, help="cycles per round")
+    parser.add_argument("--rounds", type=int, default=7)
+    parser.add_argument("--no-cold", action="store_true", help="skip the cold-start run")
+    args = parser.parse_args()
+    m = measure(args.cycles, args.rounds, seed=0)
+    rows = [
+        ("engine cycles/s (fig14_medium, 1 core)", f"{m['cycles_per_s']:.0f}",
+         f">= {TARGET_CYCLES_PER_S}"),
+        ("sub-steps per cycle", f"{m['substeps_per_cycle']:.1f}", ""),
+        ("engine ns per particle-sub-step", f"{m['ns_per_particle_substep']:.1f}", ""),
+        ("bare 7-cell read ns per particle-sub-step", f"{m['bare_ns_per_particle_substep']:.1f}",
+         ""),
+        ("engine / bare kernel", f"{m['ratio']:.2f}x", f"<= {TARGET_RATIO}x"),
+    ]  # fmt: skip
+    if not args.no_cold:
+        rows.append(("cold start: Simulation + first cycle, empty cache (s)",
+                     f"{cold_start():.1f}", f"<= {TARGET_COLD_S:.0f}"))  # fmt: skip
+    print("| measure | value | target |\n| --- | ---: | --- |")
+    for name, value, target in rows:
+        print(f"| {name} | {value} | {target} |")
+
+
+if __name__ == "__main__":
+    main()

@@ -7,7 +7,7 @@ TORCH_SPEC ?= torch==2.13.0
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: install test lint format clean
+.PHONY: install test lint format demo bench clean
 
 install: $(STAMP)
 
@@ -25,6 +25,15 @@ lint: install
 
 test: lint
 	$(PY) -m pytest -q
+
+# The default paper scenario (fig14_medium) into runs/fig14_medium/: CSV, PNGs, GIF, plot.
+demo: install
+	$(VENV)/bin/seg-env simulate
+
+# Speed figures, measured in one run on one core (pinned with taskset where it exists).
+PIN := $(shell command -v taskset >/dev/null 2>&1 && echo taskset -c 0)
+bench: install
+	OPENBLAS_NUM_THREADS=1 NUMBA_NUM_THREADS=1 $(PIN) $(PY) benchmarks/engine.py
 
 format: install
 	$(VENV)/bin/ruff format .

@@ -1,26 +1,80 @@
-"""The ``seg-env`` command line."""
+"""The ``seg-env`` command line: each subcommand is a thin call into the package."""
 
 from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 
 from seg_env import __version__
-from seg_env.scenario import available_scenarios, load_scenario
+from seg_env.scenario import Scenario, available_scenarios, load_scenario
+
+DEFAULT_SCENARIO = "fig14_medium"
 
 
 def _scenarios(_: argparse.Namespace) -> int:
     for name in available_scenarios():
-        sc = load_scenario(name)
-        print(f"{name:20s} {sc.description}")
+        print(f"{name:20s} {load_scenario(name).description}")
+    return 0
+
+
+def scenario_with_options(args: argparse.Namespace) -> Scenario:
+    """The scenario named on the command line, with --h and --profile applied."""
+    scenario = load_scenario(args.scenario)
+    changes = {}
+    if args.profile == "uniform":
+        changes["shape"] = "uniform"
+    elif args.profile == "wall" and scenario.container.profile.shape == "uniform":
+        changes["shape"] = "parabolic"
+    if args.h is not None:
+        changes["amplitude"] = args.h
+    return scenario.with_profile(**changes) if changes else scenario
+
+
+def _simulate(args: argparse.Namespace) -> int:
+    from seg_env import simulate
+
+    scenario = scenario_with_options(args)
+    cycles = scenario.cycles if args.cycles is None else args.cycles
+    if cycles < 0:
+        raise ValueError(f"--cycles: got {cycles}, expected a non-negative integer")
+    out = Path(args.out) if args.out else Path("runs") / scenario.name
+    keep = max(1, cycles // 100)  # at most ~100 GIF frames
+    record = simulate.run(scenario, cycles, seed=args.seed, keep_every=keep, progress=True)
+    written = simulate.write_outputs(record, out)
+    print(f"scenario {scenario.name}, seed {args.seed}, {cycles} cycles, lift "
+          f"{scenario.lift_profile().tolist()}")  # fmt: skip
+    print(f"T_first: {simulate.describe(record.t_first, record)}")
+    print(f"T_all:   {simulate.describe(record.t_all, record)}")
+    print(f"run time: {record.seconds:.2f} s")
+    print(f"wrote {len(written)} files to {out}/: " + ", ".join(p.name for p in written))
     return 0
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="seg-env", description=__doc__)
+    parser = argparse.ArgumentParser(
+        prog="seg-env", description="Size segregation in a tapped granular bed (CA model)."
+    )
     parser.add_argument("--version", action="version", version=f"seg-env {__version__}")
     sub = parser.add_subparsers(dest="command")
     sub.add_parser("scenarios", help="list the bundled scenarios").set_defaults(run=_scenarios)
+    sim = sub.add_parser("simulate", help="run a scenario; write metrics and pictures")
+    sim.add_argument(
+        "scenario",
+        nargs="?",
+        default=DEFAULT_SCENARIO,
+        help=f"a bundled scenario name or a YAML file (default {DEFAULT_SCENARIO})",
+    )
+    sim.add_argument("--cycles", type=int, help="tapping cycles (default: the scenario's)")
+    sim.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    sim.add_argument("--h", type=int, help="centre lift amplitude h in rows")
+    sim.add_argument(
+        "--profile",
+        choices=["wall", "uniform"],
+        help="wall-friction profile or uniform lift (default: the scenario's)",
+    )
+    sim.add_argument("--out", help="output folder (default runs/<scenario>)")
+    sim.set_defaults(run=_simulate)
     return parser
 
 

@@ -324,7 +324,10 @@ def load_scenario(spec: str | os.PathLike | Mapping[str, Any] | Scenario) -> Sce
                 f"scenario: got {text!r}, expected a YAML file or one of {available_scenarios()}"
             )
     if not path.is_file():
-        raise ValueError(f"scenario: got {text!r}, expected an existing YAML file")
+        raise ValueError(
+            f"scenario: got {text!r}, expected an existing YAML file or one of "
+            f"{available_scenarios()}"
+        )
     try:
         data = yaml.safe_load(path.read_text())
     except yaml.YAMLError as err:

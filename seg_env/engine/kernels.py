@@ -99,6 +99,25 @@ def rebound_direction(ideal_turns, rng):
     return (k0 + 1) % 6
 
 
+@njit(cache=True)
+def rebound_single(s, m_self, m_other, wall, d, restitution, friction, rng):
+    """:func:`collide` for a single-cell particle, from the heaviest blocker's mass (``wall``:
+    a wall blocks it); returns the new ``(direction, speed)`` with the same draws."""
+    m_min = m_self if (wall or m_other >= m_self) else m_other
+    new_speed = int(math.floor(s * restitution * m_min / m_self))
+    if new_speed <= 0 or rand_unit(rng) < friction:
+        return REST, 0
+    if d == FALL:  # straight up is off the lattice: NE or NW
+        return (NE if rand_below(rng, 2) == 0 else NW), new_speed
+    k = (d + 3) % 6  # head-on: straight back, or either neighbouring direction
+    u = rand_below(rng, 4)
+    if u < 2:
+        return k, new_speed
+    if u == 2:
+        return (k + 1) % 6, new_speed
+    return (k + 5) % 6, new_speed
+
+
 @njit(cache=True, inline="always")
 def collide(p, d, owner, centre, kind, vdir, speed, rng, lead, nlead, ncells, mass,
             restitution, friction):  # fmt: skip
@@ -242,15 +261,26 @@ def substep(owner, stamp, now, centre, kind, vdir, speed, rng, cells, ncells, le
             elif speed[p] == 0:  # blocked before it fell: at rest (what collide gives)
                 vdir[p] = REST
                 continue
+            elif single:
+                o1 = owner[r - 1, c - 1 + par]
+                o2 = owner[r - 1, c + par]
+                m1 = mass[kind[o1]] if o1 >= 0 else 0.0
+                m2 = mass[kind[o2]] if o2 >= 0 else 0.0
+                vdir[p], speed[p] = rebound_single(speed[p], mass[t], max(m1, m2),
+                                                   o1 == WALL or o2 == WALL, d, restitution,
+                                                   friction, rng)  # fmt: skip
+                continue
             else:
                 collide(p, d, owner, centre, kind, vdir, speed, rng, lead, nlead, ncells, mass,
                         restitution, friction)  # fmt: skip
                 continue
         elif single:
             nr, nc = neighbour(r, c, d)
-            if owner[nr, nc] != VOID:
-                collide(p, d, owner, centre, kind, vdir, speed, rng, lead, nlead, ncells, mass,
-                        restitution, friction)  # fmt: skip
+            o1 = owner[nr, nc]
+            if o1 != VOID:
+                m1 = mass[kind[o1]] if o1 >= 0 else 0.0
+                vdir[p], speed[p] = rebound_single(speed[p], mass[t], m1, o1 == WALL, d,
+                                                   restitution, friction, rng)  # fmt: skip
                 continue
             step = d
         elif edge_vacant(owner, r, c, par, t, d, lead, nlead):

@@ -7,7 +7,7 @@ TORCH_SPEC ?= torch==2.13.0
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: install test lint format demo bench clean
+.PHONY: install test lint format demo images bench clean
 
 install: $(STAMP)
 
@@ -29,6 +29,13 @@ test: lint
 # The default paper scenario (fig14_medium) into runs/fig14_medium/: CSV, PNGs, GIF, plot.
 demo: install
 	$(VENV)/bin/seg-env simulate
+
+# The README's pictures: the demo's output, copied into docs/images/.
+images: demo
+	mkdir -p docs/images
+	cp runs/fig14_medium/snapshot_initial.png runs/fig14_medium/snapshot_cycle0100.png \
+	   runs/fig14_medium/snapshot_final.png runs/fig14_medium/run.gif \
+	   runs/fig14_medium/heights.png docs/images/
 
 # Speed figures, measured in one run on one core (pinned with taskset where it exists).
 PIN := $(shell command -v taskset >/dev/null 2>&1 && echo taskset -c 0)

@@ -41,6 +41,7 @@ images: demo
 PIN := $(shell command -v taskset >/dev/null 2>&1 && echo taskset -c 0)
 bench: install
 	OPENBLAS_NUM_THREADS=1 NUMBA_NUM_THREADS=1 $(PIN) $(PY) benchmarks/engine.py
+	OPENBLAS_NUM_THREADS=1 NUMBA_NUM_THREADS=1 $(PIN) $(PY) benchmarks/env.py
 
 format: install
 	$(VENV)/bin/ruff format .

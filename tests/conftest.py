@@ -3,11 +3,16 @@
 from __future__ import annotations
 
 import copy
+import os
 
 import pytest
-from helpers import SMALL_MIXED
 
-from seg_env import Simulation, load_scenario
+os.environ.setdefault("SDL_VIDEODRIVER", "dummy")  # pygame windows without a display
+os.environ.setdefault("SDL_AUDIODRIVER", "dummy")
+
+from helpers import SMALL_MIXED  # noqa: E402
+
+from seg_env import Simulation, load_scenario  # noqa: E402
 
 
 @pytest.fixture

@@ -11,13 +11,14 @@ PAPER = [
     "fig12_no_friction",
     "fig14_medium",
     "fig15_large",
+    "mixing_medium",
     "pile_large",
     "pile_medium",
     "pile_small",
 ]
 
 
-def test_bundled_scenarios_are_the_papers():
+def test_bundled_scenarios_are_the_papers_and_the_mixing_task():
     assert available_scenarios() == sorted(PAPER)
 
 

@@ -1,0 +1,100 @@
+"""Env speed and memory (`make bench`): VibratoryMixing-v0 through gymnasium.make.
+
+Prints, measured in this one run: env.step steps/s with `features` observations and random
+actions (resets included as they come), the time of a reset, the cold start of import + make +
+reset + first step in a fresh process with an empty numba cache, and the resident memory
+before and after 10^5 steps.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import subprocess
+import sys
+import tempfile
+import time
+
+import gymnasium as gym
+import numpy as np
+
+import seg_env  # noqa: F401  (registers the envs)
+from seg_env.env import starting_state
+
+ENV_ID = "seg_env/VibratoryMixing-v0"
+TARGET_STEPS_PER_S = 2000  # per core; the aim is 5000
+
+
+def rss_mib() -> float:
+    """Resident memory of this process, MiB (Linux)."""
+    with open("/proc/self/statm") as handle:
+        pages = int(handle.read().split()[1])
+    return pages * os.sysconf("SC_PAGE_SIZE") / 2**20
+
+
+def run_steps(env: gym.Env, n: int, rng: np.random.Generator) -> float:
+    actions = rng.uniform(-1, 1, (n, env.action_space.shape[0])).astype(np.float32)
+    t0 = time.perf_counter()
+    for a in actions:
+        _, _, terminated, truncated, _ = env.step(a)
+        if terminated or truncated:
+            env.reset()
+    return time.perf_counter() - t0
+
+
+def cold_start() -> float:
+    code = (
+        "import time; t = time.perf_counter(); import gymnasium as gym, seg_env; "
+        f"e = gym.make('{ENV_ID}'); e.reset(seed=0); e.step(e.action_space.sample()); "
+        "print(time.perf_counter() - t)"
+    )
+    with tempfile.TemporaryDirectory() as cache:
+        env = {**os.environ, "NUMBA_CACHE_DIR": cache}
+        out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                             text=True, check=True)  # fmt: skip
+    return float(out.stdout.strip().splitlines()[-1])
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--steps", type=int, default=20_000, help="steps of the speed run")
+    parser.add_argument("--memory-steps", type=int, default=100_000)
+    parser.add_argument("--no-cold", action="store_true")
+    args = parser.parse_args()
+    rng = np.random.default_rng(0)
+    env = gym.make(ENV_ID)
+    env.reset(seed=0)
+    run_steps(env, 500, rng)  # warm-up
+    speed = args.steps / run_steps(env, args.steps, rng)
+    t0 = time.perf_counter()
+    for k in range(50):
+        env.reset(seed=k)
+    reset_ms = (time.perf_counter() - t0) / 50 * 1e3
+    t0 = time.perf_counter()
+    for bed in range(1000, 1005):
+        starting_state(env.unwrapped.scenario, bed)
+    new_bed_ms = (time.perf_counter() - t0) / 5 * 1e3
+    cycle_ms = 1e3 / speed
+    before = rss_mib()
+    run_steps(env, args.memory_steps, rng)
+    after = rss_mib()
+    rows = [
+        ("env.step steps/s (features, random actions, 1 core)", f"{speed:.0f}",
+         f">= {TARGET_STEPS_PER_S}"),
+        ("reset (ms, from the bank of settled beds)", f"{reset_ms:.2f}",
+         f"<= ~20 steps ({20 * cycle_ms:.0f} ms)"),
+        ("making a new bed for the bank, once per bed and process (ms)", f"{new_bed_ms:.0f}",
+         ""),
+        (f"resident memory before / after {args.memory_steps:,} steps (MiB)",
+         f"{before:.0f} / {after:.0f}", "flat"),
+    ]  # fmt: skip
+    if not args.no_cold:
+        rows.append(("cold start: import + make + reset + step, empty cache (s)",
+                     f"{cold_start():.1f}", ""))  # fmt: skip
+    print("| measure | value | target |\n| --- | ---: | --- |")
+    for name, value, target in rows:
+        print(f"| {name} | {value} | {target} |")
+
+
+if __name__ == "__main__":
+    main()

@@ -42,6 +42,7 @@ PIN := $(shell command -v taskset >/dev/null 2>&1 && echo taskset -c 0)
 bench: install
 	OPENBLAS_NUM_THREADS=1 NUMBA_NUM_THREADS=1 $(PIN) $(PY) benchmarks/engine.py
 	OPENBLAS_NUM_THREADS=1 NUMBA_NUM_THREADS=1 $(PIN) $(PY) benchmarks/env.py
+	OPENBLAS_NUM_THREADS=1 NUMBA_NUM_THREADS=2 $(PY) benchmarks/vector.py
 
 format: install
 	$(VENV)/bin/ruff format .

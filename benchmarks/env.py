@@ -17,19 +17,13 @@ import time
 
 import gymnasium as gym
 import numpy as np
+from benchmarks_common import rss_mib
 
 import seg_env  # noqa: F401  (registers the envs)
 from seg_env.env import starting_state
 
 ENV_ID = "seg_env/VibratoryMixing-v0"
 TARGET_STEPS_PER_S = 2000  # per core; the aim is 5000
-
-
-def rss_mib() -> float:
-    """Resident memory of this process, MiB (Linux)."""
-    with open("/proc/self/statm") as handle:
-        pages = int(handle.read().split()[1])
-    return pages * os.sysconf("SC_PAGE_SIZE") / 2**20
 
 
 def run_steps(env: gym.Env, n: int, rng: np.random.Generator) -> float:

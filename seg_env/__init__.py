@@ -17,6 +17,7 @@ def register_envs() -> None:
             register(
                 id=env_id,
                 entry_point="seg_env.env:VibratoryBedEnv",
+                vector_entry_point="seg_env.vector:VibratoryBedVectorEnv",
                 max_episode_steps=200,
                 kwargs={"task": task},
             )

@@ -25,7 +25,8 @@ def measure_bed(owner, centre, species, zone_of_column, n_zones, n_bands, bin_si
       equal depth bands (floor first) below each column's surface, summed per zone;
     - ``bin_total`` / ``bin_intruder`` / ``bin_particles`` (square bins of ``bin_size`` cells
       below the highest surface, row-major): cells, intruder cells, particles by centre.
-    Returns the number of bins used.
+    Returns the number of bins used and Lacey's index over them (nan when undefined), computed
+    as :func:`seg_env.metrics.lacey_index` does.
     """
     height = owner.shape[0] - 2
     width = owner.shape[1] - 2
@@ -74,7 +75,36 @@ def measure_bed(owner, centre, species, zone_of_column, n_zones, n_bands, bin_si
         c = centre[p, 1] - 1
         if 0 <= r < nb_rows * bin_size and 0 <= c < width:
             bin_particles[(r // bin_size) * nb_cols + c // bin_size] += 1
-    return n_bins
+    return n_bins, lacey(bin_total[:n_bins], bin_intruder[:n_bins], bin_particles[:n_bins])
+
+
+@njit(cache=True)
+def lacey(cells, intruder, particles):
+    """Lacey's M = (s0^2 - s^2) / (s0^2 - sr^2) over the bins that hold particle cells."""
+    total = 0.0
+    intr = 0.0
+    parts = 0.0
+    used = 0
+    for b in range(cells.shape[0]):
+        if cells[b] > 0:
+            total += cells[b]
+            intr += intruder[b]
+            parts += particles[b]
+            used += 1
+    if used == 0:
+        return np.nan
+    p_all = intr / total
+    s0 = p_all * (1.0 - p_all)
+    if s0 == 0.0:
+        return np.nan
+    s2 = 0.0
+    for b in range(cells.shape[0]):
+        if cells[b] > 0:
+            s2 += cells[b] / total * (intruder[b] / cells[b] - p_all) ** 2
+    sr = s0 / max(parts / used, 1.0)
+    if s0 <= sr:
+        return np.nan
+    return (s0 - s2) / (s0 - sr)
 
 
 @dataclass
@@ -90,6 +120,7 @@ class BedMeasures:
     bin_intruder: np.ndarray
     bin_particles: np.ndarray
     n_bins: int = 0
+    lacey: float = float("nan")
 
 
 class BedMeter:
@@ -116,10 +147,12 @@ class BedMeter:
 
     def measure(self, owner: np.ndarray, centre: np.ndarray) -> BedMeasures:
         o = self.out
-        o.n_bins = int(measure_bed(owner, centre, self.species, self.zone_of_column,
-                                   self.n_zones, self.n_bands, self.bin_size, o.surface,
-                                   o.top_owner, o.band_total, o.band_intruder, o.bin_total,
-                                   o.bin_intruder, o.bin_particles, o.column_cells))  # fmt: skip
+        n_bins, lacey_m = measure_bed(owner, centre, self.species, self.zone_of_column,
+                                      self.n_zones, self.n_bands, self.bin_size, o.surface,
+                                      o.top_owner, o.band_total, o.band_intruder, o.bin_total,
+                                      o.bin_intruder, o.bin_particles,
+                                      o.column_cells)  # fmt: skip
+        o.n_bins, o.lacey = int(n_bins), float(lacey_m)
         return o
 
     def segregation_index(self, centre: np.ndarray, m: BedMeasures) -> float:
@@ -137,18 +170,5 @@ class BedMeter:
         return shown[self.intruders]
 
     def lacey_index(self, m: BedMeasures) -> float:
-        """Lacey's index, as :func:`seg_env.metrics.lacey_index` with this bin size."""
-        cells = m.bin_total[: m.n_bins].astype(np.float64)
-        keep = cells > 0
-        if not keep.any():
-            return float("nan")
-        cells = cells[keep]
-        intr = m.bin_intruder[: m.n_bins][keep]
-        parts = m.bin_particles[: m.n_bins][keep]
-        p_all = intr.sum() / cells.sum()
-        s0 = p_all * (1.0 - p_all)
-        if s0 == 0.0:
-            return float("nan")
-        s2 = float(np.sum(cells / cells.sum() * (intr / cells - p_all) ** 2))
-        sr = s0 / max(parts.mean(), 1.0)
-        return float((s0 - s2) / (s0 - sr)) if s0 > sr else float("nan")
+        """Lacey's index of the measured bed (see :func:`lacey`)."""
+        return m.lacey

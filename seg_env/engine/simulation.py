@@ -138,8 +138,9 @@ class Simulation:
                     f"state[{key!r}]: got {value.dtype}{value.shape}, expected "
                     f"{np.dtype(dtype)}{mine.shape} (this scenario)"
                 )
-            arrays[key] = np.ascontiguousarray(value).copy()
+            arrays[key] = value
         if not np.array_equal(arrays["kind"], self._state.kind):
             raise ValueError("state['kind']: got other species, expected this scenario's")
-        self._state = LatticeState(**arrays)
+        for key, value in arrays.items():  # in place: views into batched arrays stay valid
+            np.copyto(getattr(self._state, key), value)
         self._work.fresh_stamp()

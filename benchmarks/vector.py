@@ -1,0 +1,82 @@
+"""Native batched VectorEnv against SyncVectorEnv (`make bench`), measured in one run.
+
+Env-steps/s of VibratoryMixing-v0 (`features`, random actions) for N = 1, 4, 16, 64 envs:
+the native env on 1 and 2 numba threads, and a SyncVectorEnv of the same envs; the ratios;
+and the resident memory of the native env before and after 10^5 env-steps.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import gymnasium as gym
+import numba
+import numpy as np
+from benchmarks_common import rss_mib
+
+import seg_env  # noqa: F401
+
+ENV_ID = "seg_env/VibratoryMixing-v0"
+TARGET_VS_SYNC = 2.0  # at N = 16; the aim is 3
+TARGET_THREADS = 1.7  # from 1 to 2 threads, N >= 16
+
+
+def steps_per_s(envs: gym.vector.VectorEnv, env_steps: int, rng: np.random.Generator) -> float:
+    n = envs.num_envs
+    calls = max(20, env_steps // n)
+    actions = rng.uniform(-1, 1, (calls, n, 5)).astype(np.float32)
+    t0 = time.perf_counter()
+    for a in actions:
+        envs.step(a)
+    return calls * n / (time.perf_counter() - t0)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--env-steps", type=int, default=6000, help="env-steps per measure")
+    parser.add_argument("--memory-steps", type=int, default=100_000)
+    args = parser.parse_args()
+    rng = np.random.default_rng(0)
+    threads = min(2, numba.config.NUMBA_NUM_THREADS)
+    print(
+        "| N | native, 1 thread | native, 2 threads | sync | native 2 thr / sync "
+        "| 2 thr / 1 thr |\n| ---: | ---: | ---: | ---: | ---: | ---: |"
+    )
+    for n in (1, 4, 16, 64):
+        native = gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="vector_entry_point")
+        sync = gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="sync")
+        native.reset(seed=0)
+        sync.reset(seed=0)
+        steps_per_s(native, 200, rng)  # warm-up
+        steps_per_s(sync, 200, rng)
+        speeds = {}
+        for _ in range(2):  # two interleaved rounds, best of each
+            for k in (1, threads):
+                numba.set_num_threads(k)
+                speeds[k] = max(speeds.get(k, 0.0), steps_per_s(native, args.env_steps, rng))
+            speeds["sync"] = max(speeds.get("sync", 0.0), steps_per_s(sync, args.env_steps, rng))
+        numba.set_num_threads(threads)
+        print(
+            f"| {n} | {speeds[1]:.0f} | {speeds[threads]:.0f} | {speeds['sync']:.0f} | "
+            f"{speeds[threads] / speeds['sync']:.2f}x | {speeds[threads] / speeds[1]:.2f}x |"
+        )
+        native.close()
+        sync.close()
+    print(
+        f"\ntargets: >= {TARGET_VS_SYNC}x sync at N = 16; >= {TARGET_THREADS}x from 1 to 2 "
+        "threads for N >= 16"
+    )
+    native = gym.make_vec(ENV_ID, num_envs=16, vectorization_mode="vector_entry_point")
+    native.reset(seed=0)
+    steps_per_s(native, 2000, rng)
+    before = rss_mib()
+    steps_per_s(native, args.memory_steps, rng)
+    print(
+        f"resident memory, native N = 16, before / after {args.memory_steps:,} env-steps: "
+        f"{before:.0f} / {rss_mib():.0f} MiB"
+    )
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,49 @@
+"""Kernels over a batch of lattices: one parallel numba call steps or measures them all.
+
+Every array has a leading lattice axis; lattice ``i`` is exactly the single-lattice arrays of
+:mod:`seg_env.engine.kernels` (each with its own random stream), so a batch gives the same
+results as stepping the lattices one by one.
+"""
+
+from __future__ import annotations
+
+from numba import njit, prange
+
+from seg_env.engine.kernels import tap_cycle
+from seg_env.engine.measures import measure_bed
+
+
+@njit(cache=True, parallel=True)
+def tap_batch(owner, stamp, counters, centre, kind, vdir, speed, rng, cells, ncells, lead,
+              nlead, trail, ntrail, extent, mass, restitution, friction, max_speed,
+              quiet_substeps, max_substeps, lift, active, move, awake, order, mask,
+              out):  # fmt: skip
+    """One tapping cycle of every lattice ``i`` with ``mask[i]``, in parallel; ``out[i]`` gets
+    ``(substeps, moves, at_rest, lifted, rows_lost)``."""
+    for i in prange(owner.shape[0]):
+        if mask[i]:
+            n, moves, at_rest, lifted, lost = tap_cycle(
+                owner[i], stamp[i], counters[i], centre[i], kind[i], vdir[i], speed[i], rng[i],
+                cells, ncells, lead, nlead, trail, ntrail, extent, mass, restitution, friction,
+                max_speed, quiet_substeps, max_substeps, lift[i], active[i], move[i], awake[i],
+                order[i],
+            )  # fmt: skip
+            out[i, 0] = n
+            out[i, 1] = moves
+            out[i, 2] = 1 if at_rest else 0
+            out[i, 3] = lifted
+            out[i, 4] = lost
+
+
+@njit(cache=True, parallel=True)
+def measure_batch(owner, centre, species, zone_of_column, n_zones, n_bands, bin_size, surface,
+                  top_owner, band_total, band_intruder, bin_total, bin_intruder, bin_particles,
+                  column_cells, n_bins, lacey):  # fmt: skip
+    """:func:`measure_bed` of every lattice, in parallel; ``n_bins[i]`` and ``lacey[i]`` get its
+    bin count and Lacey index."""
+    for i in prange(owner.shape[0]):
+        n_bins[i], lacey[i] = measure_bed(
+            owner[i], centre[i], species, zone_of_column, n_zones, n_bands, bin_size,
+            surface[i], top_owner[i], band_total[i], band_intruder[i], bin_total[i],
+            bin_intruder[i], bin_particles[i], column_cells[i],
+        )  # fmt: skip

@@ -75,6 +75,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sim.add_argument("--out", help="output folder (default runs/<scenario>)")
     sim.set_defaults(run=_simulate)
+    try:
+        from agents.cli import add_commands
+    except ImportError:  # the agents/ folder is not installed: the engine commands still work
+        pass
+    else:
+        add_commands(sub)
     return parser
 
 

@@ -1,0 +1,1 @@
+"""Controllers of seg_env: fixed excitation schedules, PPO baselines, the benchmark harness."""

@@ -1,0 +1,176 @@
+"""The benchmark harness: every policy on the same fixed evaluation seeds, in parallel.
+
+One native vector env holds one env per evaluation seed (reset with exactly those seeds), so
+all seeds of a policy run in one batched call per cycle. Only each env's first episode counts.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from seg_env.vector import VibratoryBedVectorEnv
+
+EVAL_SEED_BASE = 10_000  # evaluation seeds are 10000, 10001, ...: never used for training
+# two-sided 95 % Student t quantiles for 1..30 degrees of freedom (then the normal 1.96)
+T95 = [12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179,
+       2.160, 2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064,
+       2.060, 2.056, 2.052, 2.048, 2.045, 2.042]  # fmt: skip
+
+
+def evaluation_seeds(n: int) -> list[int]:
+    """The fixed evaluation seed set of size ``n``."""
+    return [EVAL_SEED_BASE + i for i in range(n)]
+
+
+def ci95(values: list[float]) -> tuple[float, float]:
+    """Mean and half-width of its 95 % confidence interval (Student t)."""
+    x = np.asarray(values, float)
+    if x.size < 2:
+        return float(x.mean()), float("nan")
+    t = T95[x.size - 2] if x.size - 1 <= len(T95) else 1.96
+    return float(x.mean()), float(t * x.std(ddof=1) / math.sqrt(x.size))
+
+
+@dataclass
+class Episode:
+    """One evaluation episode of one policy."""
+
+    policy: str
+    seed: int
+    episode_return: float
+    cycles: int
+    final_abs_s: float
+    t_all: int | None  # first cycle with every intruder at the surface; None: censored
+    energy: float  # sum over cycles of the mass-weighted mean lift, rows
+    s_trace: list[float] = field(default_factory=list, repr=False)
+
+
+def run_policy(policy: Any, name: str, env_kwargs: dict, seeds: list[int],
+               max_cycles: int) -> list[Episode]:  # fmt: skip
+    """Run ``policy`` (a schedule or an SB3 model: anything with ``predict``) once per seed."""
+    venv = VibratoryBedVectorEnv(num_envs=len(seeds), max_episode_steps=max_cycles,
+                                 **env_kwargs)  # fmt: skip
+    obs, info = venv.reset(seed=seeds)
+    n = len(seeds)
+    live = np.ones(n, bool)
+    returns = np.zeros(n)
+    energy = np.zeros(n)
+    cycles = np.zeros(n, np.int64)
+    t_all: list[int | None] = [None] * n
+    traces: list[list[float]] = [[float(s)] for s in info["segregation_index"]]
+    final_s = np.abs(np.asarray(info["segregation_index"], float))
+    state = None
+    starts = np.ones(n, bool)
+    while live.any():
+        actions, state = policy.predict(obs, state=state, episode_start=starts,
+                                        deterministic=True)  # fmt: skip
+        starts = np.zeros(n, bool)
+        obs, rewards, terminated, truncated, info = venv.step(actions)
+        for i in np.flatnonzero(live):
+            returns[i] += rewards[i]
+            energy[i] += info["mean_lift"][i]
+            cycles[i] += 1
+            s = float(info["segregation_index"][i])
+            traces[i].append(s)
+            final_s[i] = abs(s)
+            if t_all[i] is None and info["intruders_at_surface"][i] == info["n_intruders"][i]:
+                t_all[i] = int(cycles[i])
+        live &= ~(terminated | truncated)
+    venv.close()
+    return [Episode(name, seeds[i], float(returns[i]), int(cycles[i]), float(final_s[i]),
+                    t_all[i], float(energy[i]), traces[i]) for i in range(n)]  # fmt: skip
+
+
+def summarise(episodes: list[Episode], max_cycles: int) -> dict[str, Any]:
+    """Mean ± 95 % CI of the return, final |S|, T_all (censored runs counted) and energy."""
+    ret, ret_ci = ci95([e.episode_return for e in episodes])
+    s, s_ci = ci95([e.final_abs_s for e in episodes])
+    en, en_ci = ci95([e.energy for e in episodes])
+    reached = [e.t_all for e in episodes if e.t_all is not None]
+    censored = len(episodes) - len(reached)
+    if censored == 0:
+        median = float(np.median(reached))
+        t_all = f"{median:.0f}"
+    elif censored * 2 >= len(episodes):
+        t_all = f"> {max_cycles}"
+    else:  # the median is among the reached ones: censored runs sort after every one of them
+        median = float(np.median(reached + [math.inf] * censored))
+        t_all = f"{median:.0f}" if math.isfinite(median) else f"> {max_cycles}"
+    return {
+        "policy": episodes[0].policy,
+        "return": f"{ret:.2f} ± {ret_ci:.2f}",
+        "final |S|": f"{s:.3f} ± {s_ci:.3f}",
+        "median T_all": t_all,
+        "censored": f"{censored}/{len(episodes)}",
+        "energy (rows)": f"{en:.0f} ± {en_ci:.0f}",
+        "_return": ret,
+    }
+
+
+def markdown_table(rows: list[dict[str, Any]]) -> str:
+    keys = [k for k in rows[0] if not k.startswith("_")]
+    lines = ["| " + " | ".join(keys) + " |", "| " + " | ".join("---" for _ in keys) + " |"]
+    lines += ["| " + " | ".join(str(r[k]) for k in keys) + " |" for r in rows]
+    return "\n".join(lines)
+
+
+def write_results(episodes: list[Episode], rows: list[dict], out: Path, title: str) -> list[Path]:
+    """CSV of every episode, the markdown table, and the two plots."""
+    out.mkdir(parents=True, exist_ok=True)
+    csv_path = out / "episodes.csv"
+    with open(csv_path, "w", newline="") as handle:
+        fields = [k for k in asdict(episodes[0]) if k != "s_trace"]
+        writer = csv.DictWriter(handle, fieldnames=fields)
+        writer.writeheader()
+        for e in episodes:
+            writer.writerow({k: v for k, v in asdict(e).items() if k != "s_trace"})
+    md_path = out / "summary.md"
+    md_path.write_text(f"# {title}\n\n{markdown_table(rows)}\n")
+    plots = plot_results(episodes, rows, out, title)
+    return [csv_path, md_path, *plots]
+
+
+def plot_results(episodes: list[Episode], rows: list[dict], out: Path, title: str) -> list[Path]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    policies = [r["policy"] for r in rows]
+    fig, ax = plt.subplots(figsize=(7, 4))
+    for k, name in enumerate(policies):
+        traces = [e.s_trace for e in episodes if e.policy == name]
+        length = max(len(t) for t in traces)
+        padded = np.array([t + [t[-1]] * (length - len(t)) for t in traces])
+        ax.plot(padded.mean(axis=0), label=name, color=plt.cm.tab10(k % 10), lw=1.3)
+    ax.axhline(0, color="0.6", lw=0.8)
+    ax.set_xlabel("cycle")
+    ax.set_ylabel("S (mean over seeds)")
+    ax.set_title(title, fontsize=9)
+    ax.legend(fontsize=7, ncol=2)
+    fig.tight_layout()
+    s_path = out / "s_vs_cycle.png"
+    fig.savefig(s_path, dpi=110)
+    plt.close(fig)
+    fig, ax = plt.subplots(figsize=(7, 4))
+    means, errs = [], []
+    for name in policies:
+        mean, half = ci95([e.episode_return for e in episodes if e.policy == name])
+        means.append(mean)
+        errs.append(0.0 if math.isnan(half) else half)
+    colours = [plt.cm.tab10(k % 10) for k in range(len(policies))]
+    ax.bar(range(len(policies)), means, yerr=errs, color=colours)
+    ax.set_xticks(range(len(policies)), policies, rotation=30, ha="right", fontsize=8)
+    ax.set_ylabel("return (mean, 95 % CI)")
+    ax.set_title(title, fontsize=9)
+    fig.tight_layout()
+    r_path = out / "returns.png"
+    fig.savefig(r_path, dpi=110)
+    plt.close(fig)
+    return [s_path, r_path]

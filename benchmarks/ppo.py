@@ -1,0 +1,51 @@
+"""PPO training throughput on the batched VectorEnv (`make bench`).
+
+Timesteps/s of SB3's PPO with the default MLP on VibratoryMixing-v0 (16 envs, the zoo config
+of configs/agents/ppo.yml), and the share of the wall time spent stepping the envs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+from agents.ppo import load_hyperparams, make_vec, sb3_kwargs
+
+ENV_ID = "seg_env/VibratoryMixing-v0"
+TARGET = 1000  # timesteps/s on CPU
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--timesteps", type=int, default=16_384)
+    args = parser.parse_args()
+    from stable_baselines3 import PPO
+
+    hyper = load_hyperparams(ENV_ID)
+    vec = make_vec(ENV_ID, int(hyper["n_envs"]), dict(hyper.get("env_kwargs", {})))
+    stepping = [0.0]
+    step_wait = vec.step_wait
+
+    def timed_step_wait():
+        t0 = time.perf_counter()
+        out = step_wait()
+        stepping[0] += time.perf_counter() - t0
+        return out
+
+    vec.step_wait = timed_step_wait
+    model = PPO(hyper["policy"], vec, seed=0, device="cpu", verbose=0, **sb3_kwargs(hyper))
+    model.learn(total_timesteps=2048)  # warm-up: kernels, torch
+    stepping[0] = 0.0
+    t0 = time.perf_counter()
+    model.learn(total_timesteps=args.timesteps, reset_num_timesteps=True)
+    wall = time.perf_counter() - t0
+    print("| measure | value | target |\n| --- | ---: | --- |")
+    print(
+        f"| PPO timesteps/s (MlpPolicy, {hyper['n_envs']} envs, CPU) | "
+        f"{args.timesteps / wall:.0f} | >= {TARGET} |"
+    )
+    print(f"| share of wall time stepping the envs | {stepping[0] / wall:.0%} |  |")
+
+
+if __name__ == "__main__":
+    main()

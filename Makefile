@@ -7,7 +7,7 @@ TORCH_SPEC ?= torch==2.13.0
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: install test lint format demo images bench clean
+.PHONY: install test lint format demo images bench baselines clean
 
 install: $(STAMP)
 
@@ -44,6 +44,10 @@ bench: install
 	OPENBLAS_NUM_THREADS=1 NUMBA_NUM_THREADS=1 $(PIN) $(PY) benchmarks/env.py
 	OPENBLAS_NUM_THREADS=1 NUMBA_NUM_THREADS=2 $(PY) benchmarks/vector.py
 	NUMBA_NUM_THREADS=2 $(PY) benchmarks/ppo.py
+
+# PPO on both tasks and every schedule on the evaluation seeds -> docs/benchmarks.md.
+baselines: install
+	$(PY) -m agents.report
 
 format: install
 	$(VENV)/bin/ruff format .

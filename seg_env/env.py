@@ -117,7 +117,9 @@ class VibratoryBedEnv(gym.Env):
     process by the scenario's `initial` method and cached), with the lattice's random stream
     seeded from the env's `np_random`. `reset(options={"scenario": ...})` switches to another
     scenario with the same container; `reset(options={"state": env.get_state()})` restores a
-    saved state exactly.
+    saved state exactly (the bed, the random streams, the reward memory). Under
+    `gymnasium.make`, the `TimeLimit` wrapper's step count starts again at 0 on any reset, a
+    restored one included; the cycle count in the observation and `info` does not.
 
     ## Episode End
 
@@ -166,14 +168,14 @@ class VibratoryBedEnv(gym.Env):
         self.max_lift = _positive_int("max_lift", max_lift, box.headroom)
         if min_mean_lift is None:
             min_mean_lift = 1.0 if task == "mixing" else 0.0
-        if not 0.0 <= float(min_mean_lift) <= self.max_lift:
+        if not _is_number(min_mean_lift) or not 0.0 <= float(min_mean_lift) <= self.max_lift:
             raise ValueError(
                 f"min_mean_lift: got {min_mean_lift!r}, expected rows in [0, {self.max_lift}]"
             )
         self.min_mean_lift = float(min_mean_lift)
         if energy_cost is None:
             energy_cost = 0.1 if task == "mixing" else 0.05
-        if not np.isfinite(energy_cost) or energy_cost < 0:
+        if not _is_number(energy_cost) or not np.isfinite(energy_cost) or energy_cost < 0:
             raise ValueError(f"energy_cost: got {energy_cost!r}, expected a number >= 0")
         self.energy_cost = float(energy_cost)
         if obs not in OBS_MODES:
@@ -337,8 +339,9 @@ class VibratoryBedEnv(gym.Env):
 
     def set_state(self, state: dict[str, Any]) -> None:
         """Restore a state from :meth:`get_state`."""
-        if not isinstance(state, dict) or "engine" not in state:
-            raise ValueError("state: expected a dict from get_state()")
+        keys = ("engine", "np_random", "progress", "scenario")
+        if not isinstance(state, dict) or any(k not in state for k in keys):
+            raise ValueError(f"state: expected a dict from get_state() with the keys {keys}")
         if state.get("scenario") != self.scenario.name:
             raise ValueError(
                 f"state: got scenario {state.get('scenario')!r}, expected {self.scenario.name!r}"
@@ -449,6 +452,10 @@ class VibratoryBedEnv(gym.Env):
         pygame.display.update()
         self._clock.tick(self.metadata["render_fps"])
         return None
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)
 
 
 def _positive_int(name: str, value: Any, maximum: int) -> int:

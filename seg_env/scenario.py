@@ -225,6 +225,8 @@ def _groups(source: str, raw: Any) -> tuple[ParticleGroup, ...]:
                 r2 = _int(source, f"{name}.r2", data["r2"], minimum=0)
                 custom[species] = (len(BUILTIN_SPECIES) + 1 + len(custom), r2)
             species_id, r2 = custom[species]
+            if "r2" in data and data["r2"] != r2:
+                raise _fail(source, f"{name}.r2", data["r2"], f"{r2} for species {species!r}")
         else:
             raise _fail(
                 source, f"{name}.species", species, f"one of {list(BUILTIN_SPECIES)} or an r2"
@@ -264,8 +266,8 @@ def _check_fit(source: str, container: Container, groups: tuple[ParticleGroup, .
                 source,
                 f"particles[{i}].r2",
                 g.r2,
-                f"a particle narrower than {container.width} columns and lower than "
-                f"{container.height} rows",
+                f"a particle at most {container.width - 1} columns wide and "
+                f"{container.height} rows high",
             )
 
 

@@ -171,8 +171,11 @@ def write_outputs(record: RunRecord, out: Path, scale: int = 6) -> list[Path]:
     write_csv(record, path)
     written.append(path)
     rows = crop_rows(record)
-    pictures = {0: "initial", record.cycles // 2: f"cycle{record.cycles // 2:04d}"}
-    pictures[record.cycles] = "final"  # initial, middle and final, each once
+    middle = record.cycles // 2
+    pictures = {0: "initial"}
+    if 0 < middle < record.cycles:
+        pictures[middle] = f"cycle{middle:04d}"
+    pictures[record.cycles] = "final" if record.cycles > 0 else "initial"
     for k, name in pictures.items():
         path = out / f"snapshot_{name}.png"
         render.write_png(path, render.frame(record.snapshots[k], scale=scale, rows=rows))

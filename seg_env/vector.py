@@ -25,7 +25,7 @@ from gymnasium.vector.utils import batch_space
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv as VecEnvBase
 
 from seg_env.engine.batch import measure_batch, tap_batch
-from seg_env.engine.measures import BedMeasures
+from seg_env.engine.measures import BedMeasures, measure_bed
 from seg_env.engine.state import STATE_FIELDS
 from seg_env.env import VibratoryBedEnv
 
@@ -114,10 +114,20 @@ class VibratoryBedVectorEnv(VectorEnv):
             raise ValueError("options['scenario']: not supported by the vector env")
         obs, info = self.envs[i].reset(seed=seed, options=options)
         self._link(i)
+        self._measure_row(i)
         self._progress[i] = self.envs[i]._progress
         self._elapsed[i] = 0
         self._autoreset[i] = False
         return obs, info
+
+    def __setstate__(self, state: dict) -> None:
+        """After unpickling or deep-copying, point every env back at its row of the stacks."""
+        self.__dict__.update(state)
+        for i, env in enumerate(self.envs):
+            for key in STATE_FIELDS:
+                setattr(env.simulation.state, key, self._state[key][i])
+            for key in WORK_FIELDS:
+                setattr(env.simulation._work, key, self._work[key][i])
 
     def reset(self, *, seed: int | list[int | None] | None = None,
               options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict]:  # fmt: skip
@@ -134,7 +144,6 @@ class VibratoryBedVectorEnv(VectorEnv):
             obs, info = self.reset_one(i, seed=s, options=options)
             self._observations[i] = obs
             infos = self._add_info(infos, info, i)
-        self._measure_all()
         return self._observations.copy(), infos
 
     # ------------------------------------------------------------------ stepping
@@ -194,6 +203,8 @@ class VibratoryBedVectorEnv(VectorEnv):
             progress = self._intruder_progress()
             terms = {"progress": progress - self._progress, "energy": energy}
             self._progress = np.where(mask, progress, self._progress)
+            for i in np.flatnonzero(mask):  # the envs' own reward memory, for get_state
+                self.envs[i]._progress = float(self._progress[i])
             terminated = at_top.all(axis=1)
         rewards = sum(terms.values())
         self._elapsed += mask
@@ -229,7 +240,6 @@ class VibratoryBedVectorEnv(VectorEnv):
             if reset_now[i]:
                 obs_i, info_i = self.reset_one(i)
                 obs[i] = obs_i
-                self._measure_all()  # row i changed (cheap; keeps one code path)
             else:
                 info_i = step_infos[i]
             infos = self._add_info(infos, info_i, i)
@@ -258,6 +268,16 @@ class VibratoryBedVectorEnv(VectorEnv):
                       m.surface, m.top_owner, m.band_total, m.band_intruder, m.bin_total,
                       m.bin_intruder, m.bin_particles, m.column_cells, self._n_bins,
                       self._lacey)  # fmt: skip
+
+    def _measure_row(self, i: int) -> None:
+        meter = self.envs[0]._meter
+        m = self._m
+        self._n_bins[i], self._lacey[i] = measure_bed(
+            self._state["owner"][i], self._state["centre"][i], meter.species,
+            meter.zone_of_column, meter.n_zones, meter.n_bands, meter.bin_size, m.surface[i],
+            m.top_owner[i], m.band_total[i], m.band_intruder[i], m.bin_total[i],
+            m.bin_intruder[i], m.bin_particles[i], m.column_cells[i],
+        )  # fmt: skip
 
     def _heights(self) -> np.ndarray:
         return self._state["centre"][:, :, 0].astype(np.float64) - 1.0
@@ -349,7 +369,6 @@ class SB3VecEnv(VecEnvBase):
             obs[i], self.reset_infos[i] = self.venv.reset_one(
                 i, seed=self._seeds[i], options=self._options[i] or None
             )
-        self.venv._measure_all()
         self._reset_seeds()
         self._reset_options()
         return obs
@@ -366,8 +385,6 @@ class SB3VecEnv(VecEnvBase):
             if dones[i]:
                 info["terminal_observation"] = obs[i].copy()
                 obs[i], self.reset_infos[i] = self.venv.reset_one(i)
-        if dones.any():
-            self.venv._measure_all()
         return obs, rewards.astype(np.float32), dones, infos
 
     def close(self) -> None:

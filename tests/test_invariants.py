@@ -1,5 +1,7 @@
 """Particles are never created, destroyed or overlapped, whatever the lift profile."""
 
+import copy
+
 import numpy as np
 from helpers import SMALL_MIXED, check_invariants, reference_counts
 from hypothesis import given, settings
@@ -16,10 +18,7 @@ def start(seed: int) -> Simulation:
     """A settled small mixed bed (the initial beds are cached per seed)."""
     if seed not in _START:
         _START[seed] = Simulation(load_scenario(SMALL_MIXED), seed=seed)
-    sim = Simulation.__new__(Simulation)
-    sim.__dict__.update(_START[seed].__dict__)
-    sim.set_state(_START[seed].get_state())
-    return sim
+    return copy.deepcopy(_START[seed])
 
 
 lift_profiles = st.one_of(

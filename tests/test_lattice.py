@@ -61,9 +61,15 @@ def test_lift_is_vertical_up_to_half_a_cell(rows, shift):
 def test_shape_tables_edges_are_the_translated_disk_differences():
     t = shape_tables((0, 7, 13))
     assert list(t.ncells) == [1, 31, 55]
-    for kind in range(3):
+    for kind, r2 in enumerate((0, 7, 13)):
         for par in (0, 1):
+            here = {translate(par, 10, int(a), int(b)) for a, b in disk_axial(r2)}
             for d in range(6):
-                # moving in and then back out gives the same number of cells
-                assert t.nlead[kind, par, d] == t.ntrail[kind, par, d]
-    assert t.nlead[0, 0, 0] == 1
+                step = step_offset(d, par)
+                centre = (par + step[0], 10 + step[1])
+                there = {translate(*centre, int(a), int(b)) for a, b in disk_axial(r2)}
+                lead = {(par + int(r), 10 + int(c))
+                        for r, c in t.lead[kind, par, d, : t.nlead[kind, par, d]]}  # fmt: skip
+                trail = {(par + int(r), 10 + int(c))
+                         for r, c in t.trail[kind, par, d, : t.ntrail[kind, par, d]]}  # fmt: skip
+                assert lead == there - here and trail == here - there

@@ -65,3 +65,24 @@ def test_kernels_match_the_reference_step_by_step(seed, width, small, friction, 
             if np.all(sim.state.vdir == kernels.REST):
                 break
     assert checked_collisions > 0, "the comparison must cover rebounds"
+
+
+def test_full_settle_equals_settling_one_sub_step_at_a_time():
+    """The awake flags only skip work: a whole-cycle settle (which keeps them between
+    sub-steps) gives exactly what sub-steps with everything awake give."""
+    data = scenario(22, 150, 0.2, 0.5)
+    whole = Simulation(load_scenario(data), seed=9)
+    stepwise = Simulation(load_scenario(data), seed=9)
+    rng = np.random.default_rng(9)
+    for cycle in range(6):
+        lift = rng.integers(0, 7, whole.width).astype(np.int64)
+        shift = 1 if cycle % 2 == 0 else -1
+        for sim in (whole, stepwise):
+            kernel_lift(sim, lift, shift)
+        dyn = whole.scenario.dynamics
+        settle(whole.state, whole._work, dyn, 10**6, dyn.max_substeps)
+        for _ in range(dyn.max_substeps):  # everything awake at every sub-step
+            if settle(stepwise.state, stepwise._work, dyn, 1, 1)[2]:
+                break
+        for key in STATE_FIELDS:
+            assert np.array_equal(getattr(whole.state, key), getattr(stepwise.state, key)), key

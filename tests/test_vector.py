@@ -59,9 +59,11 @@ def test_native_equals_async_spawn():
 
 
 def test_results_do_not_depend_on_the_thread_count():
+    if numba.config.NUMBA_NUM_THREADS < 2:
+        pytest.skip("needs two numba threads")
     results = []
     for threads in (1, 2):
-        numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
+        numba.set_num_threads(threads)
         results.append(run(gym.make_vec(MIXING, num_envs=4,
                                         vectorization_mode="vector_entry_point"), 12))  # fmt: skip
     numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
@@ -133,3 +135,15 @@ print("trained", model.num_timesteps)
     assert out.returncode == 0, out.stderr[-2000:]
     assert "trained 512" in out.stdout
     assert (tmp_path / "ppo.zip").exists()
+
+
+def test_pickled_vector_env_keeps_its_envs_on_the_stacked_lattices():
+    import pickle
+
+    envs = VibratoryBedVectorEnv(num_envs=2, task="separation")
+    envs.reset(seed=0)
+    twin = pickle.loads(pickle.dumps(envs))
+    twin.step(np.zeros((2, 5), np.float32))
+    assert twin.envs[0].simulation.cycle == 1
+    state = twin.envs[1].get_state()
+    assert state["progress"] == twin._progress[1]

@@ -135,8 +135,9 @@ def floor_positions(scenario: Scenario, tables: ShapeTables, kinds: list[int]) -
         left = 0.0
         for t, span in zip(layer, spans, strict=True):
             left += gap
-            lo_row, _, lo_col, _ = (int(v) for v in tables.extent[t, 1])
-            positions.append((base - lo_row, int(left) - lo_col))
+            row = base - int(tables.extent[t, 0, 0])  # inner row of the centre
+            lo_col = int(tables.extent[t, (row + 1) & 1, 2])  # its grid row is row + 1
+            positions.append((row, int(left) - lo_col))
             left += span
         base += max(int(tables.extent[t, 1, 1] - tables.extent[t, 1, 0]) + 2 for t in layer)
     return positions
@@ -189,7 +190,7 @@ def _pour(state: LatticeState, work: Workspace, scenario: Scenario, queue: np.nd
     if placed < queue.shape[0]:
         raise ValueError(
             f"{scenario.source}: particles: got {scenario.n_particles} particles, expected a bed "
-            f"that fits: only {int(np.sum(state.centre[:, 0] >= 0))} were poured in "
+            f"that fits: only {placed} of the {queue.shape[0]} to pour were poured in "
             f"{init.max_substeps} sub-steps"
         )
 
@@ -233,12 +234,18 @@ def initial_lattice(scenario: Scenario, seed: int) -> tuple[LatticeState, Worksp
     for p, row, col, what in placements:
         place(state, work.tables, p, row + 1, col + 1, f"{scenario.source}: {what}")
     if method != "pour" and not _settle(state, work, scenario, cap):
-        raise RuntimeError(f"{scenario.source}: the placed particles did not settle in {cap}")
+        raise ValueError(
+            f"{scenario.source}: initial.max_substeps: got {cap}, expected enough sub-steps "
+            "for the placed particles to settle"
+        )
     if to_pour:
         queue = np.array(to_pour, np.int32)
         if method == "pour":
             queue = _shuffled(state, queue)
         _pour(state, work, scenario, queue)
         if not _settle(state, work, scenario, cap):
-            raise RuntimeError(f"{scenario.source}: the poured bed did not settle in {cap}")
+            raise ValueError(
+                f"{scenario.source}: initial.max_substeps: got {cap}, expected enough "
+                "sub-steps for the poured bed to settle"
+            )
     return state, work

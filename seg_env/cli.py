@@ -51,6 +51,17 @@ def _simulate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _reproduce(args: argparse.Namespace) -> int:
+    from seg_env import reproduce
+
+    figures = list(reproduce.FIGURES) if args.figure == "all" else [args.figure]
+    if args.seeds < 1 or args.max_cycles < 1:
+        raise ValueError("--seeds and --max-cycles: expected positive integers")
+    path = reproduce.reproduce(figures, args.seeds, args.max_cycles, Path(args.out))
+    print(f"wrote {path}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="seg-env", description="Size segregation in a tapped granular bed (CA model)."
@@ -75,6 +86,13 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sim.add_argument("--out", help="output folder (default runs/<scenario>)")
     sim.set_defaults(run=_simulate)
+    rep = sub.add_parser("reproduce", help="the paper's figures beside the model's results")
+    rep.add_argument("figure", nargs="?", default="all",
+                     choices=["fig11", "fig12", "fig14", "fig15", "fig16", "all"])  # fmt: skip
+    rep.add_argument("--seeds", type=int, default=8, help="seeds 0..N-1 per scenario")
+    rep.add_argument("--max-cycles", type=int, default=200, help="cycle cap (censoring)")
+    rep.add_argument("--out", default="docs", help="folder of reproduction.md (default docs)")
+    rep.set_defaults(run=_reproduce)
     try:
         from agents.cli import add_commands
     except ImportError:  # the agents/ folder is not installed: the engine commands still work

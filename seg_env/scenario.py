@@ -22,6 +22,7 @@ from seg_env.lattice import disk_axial, disk_row_widths
 BUILTIN_SPECIES = {"small": (1, 0), "medium": (2, 7), "large": (3, 13)}
 PROFILE_SHAPES = ("uniform", "parabolic", "linear", "cosine")
 INITIAL_METHODS = ("pour", "layered", "explicit")
+FALL_MODES = ("synchronous", "rigid")
 
 
 def scenario_dir() -> Path:
@@ -111,6 +112,8 @@ class Dynamics:
     restitution: float = 0.5  # rebound speed / impact speed (times the mass factor)
     friction: float = 0.2  # probability that a collision brings the particle to rest
     max_speed: int = 8  # cells of fall; a cap on the speed a falling particle gains
+    fall: str = "rigid"  # "rigid" (calibrated, the default) or "synchronous" (see model.md)
+    fall_jitter: float = 0.05  # rigid fall: probability of a random SW/SE step
     quiet_substeps: int = 3  # K: a cycle ends after K sub-steps in which nothing moved
     max_substeps: int = 2000  # cap on the sub-steps of one cycle
 
@@ -295,6 +298,9 @@ def scenario_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Scena
     _float(source, "dynamics.restitution", dynamics.restitution, 0.0, 1.0)
     _float(source, "dynamics.friction", dynamics.friction, 0.0, 1.0)
     _int(source, "dynamics.max_speed", dynamics.max_speed)
+    if dynamics.fall not in FALL_MODES:
+        raise _fail(source, "dynamics.fall", dynamics.fall, f"one of {FALL_MODES}")
+    _float(source, "dynamics.fall_jitter", dynamics.fall_jitter, 0.0, 1.0)
     _int(source, "dynamics.quiet_substeps", dynamics.quiet_substeps)
     _int(source, "dynamics.max_substeps", dynamics.max_substeps)
     cycles = _int(source, "cycles", top.get("cycles", Scenario.cycles), minimum=0)

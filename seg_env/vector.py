@@ -26,10 +26,10 @@ from stable_baselines3.common.vec_env.base_vec_env import VecEnv as VecEnvBase
 
 from seg_env.engine.batch import measure_batch, tap_batch
 from seg_env.engine.measures import BedMeasures, measure_bed
-from seg_env.engine.state import STATE_FIELDS
+from seg_env.engine.state import STATE_FIELDS, fall_mode
 from seg_env.env import VibratoryBedEnv
 
-WORK_FIELDS = ("stamp", "active", "move", "awake", "order")
+WORK_FIELDS = ("stamp", "active", "move", "awake", "order", "moved")
 
 
 class VibratoryBedVectorEnv(VectorEnv):
@@ -190,8 +190,9 @@ class VibratoryBedVectorEnv(VectorEnv):
         tap_batch(s["owner"], w["stamp"], s["counters"], s["centre"], s["kind"], s["vdir"],
                   s["speed"], s["rng"], t.cells, t.ncells, t.lead, t.nlead, t.trail, t.ntrail,
                   t.extent, t.mass, dyn.restitution, dyn.friction, dyn.max_speed,
-                  dyn.quiet_substeps, dyn.max_substeps, lift, w["active"], w["move"],
-                  w["awake"], w["order"], mask, self._stats)  # fmt: skip
+                  fall_mode(dyn), dyn.fall_jitter, dyn.quiet_substeps, dyn.max_substeps, lift,
+                  w["active"], w["move"], w["awake"], w["order"], w["moved"], mask,
+                  self._stats)  # fmt: skip
         self._measure_all()
         energy = -first.energy_cost * mean_lift / first.max_lift
         seg = self._segregation()

@@ -54,3 +54,18 @@ def test_invariants_over_a_long_run_of_the_paper_scenario():
         lift = rng.integers(0, sim.scenario.container.headroom + 1, sim.width) if k % 2 else None
         sim.run_cycle(lift)
         check_invariants(sim, walls, cells)
+
+
+@settings(deadline=None, max_examples=25)
+@given(seed=st.integers(0, 3), jitter=st.sampled_from([0.0, 0.05, 1.0]),
+       profiles=st.lists(lift_profiles, min_size=1, max_size=5))  # fmt: skip
+def test_invariants_hold_with_the_rigid_fall(seed, jitter, profiles):
+    data = copy.deepcopy(SMALL_MIXED)
+    data["dynamics"] = {"fall": "rigid", "fall_jitter": jitter}
+    sim = Simulation(load_scenario(data), seed=seed)
+    walls, cells = reference_counts(sim)
+    check_invariants(sim, walls, cells)
+    for lift in profiles:
+        stats = sim.run_cycle(np.array(lift))
+        check_invariants(sim, walls, cells)
+        assert stats.substeps < sim.scenario.dynamics.max_substeps

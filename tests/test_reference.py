@@ -34,7 +34,8 @@ def assert_same(sim: Simulation, ref: ReferenceLattice, when: str) -> None:
 
 
 def scenario(width: int, small: int, friction: float, restitution: float) -> dict:
-    data = {**SMALL_MIXED, "dynamics": {"friction": friction, "restitution": restitution}}
+    dynamics = {"friction": friction, "restitution": restitution, "fall": "synchronous"}
+    data = {**SMALL_MIXED, "dynamics": dynamics}
     data["container"] = {**SMALL_MIXED["container"], "width": width}
     data["particles"] = [dict(g) for g in SMALL_MIXED["particles"]]
     data["particles"][0]["count"] = small
@@ -86,3 +87,24 @@ def test_full_settle_equals_settling_one_sub_step_at_a_time():
                 break
         for key in STATE_FIELDS:
             assert np.array_equal(getattr(whole.state, key), getattr(stepwise.state, key)), key
+
+
+@pytest.mark.parametrize(("seed", "jitter"), [(0, 0.0), (1, 0.3), (2, 1.0)])
+def test_rigid_fall_matches_the_reference(seed, jitter):
+    data = scenario(18, 110, 0.2, 0.5)
+    data["dynamics"].update({"fall": "rigid", "fall_jitter": jitter})
+    sim = Simulation(load_scenario(data), seed=seed)
+    rng = np.random.default_rng(seed)
+    for cycle in range(3):
+        lift = rng.integers(0, sim.scenario.container.headroom + 1, sim.width).astype(np.int64)
+        shift = 1 if cycle % 2 == 0 else -1
+        ref = reference_of(sim)
+        ref.lift(lift, shift)
+        kernel_lift(sim, lift, shift)
+        for k in range(200):
+            active, _ = ref.substep_rigid(jitter)
+            at_rest = settle(sim.state, sim._work, sim.scenario.dynamics, 1, 1)[2]
+            assert_same(sim, ref, f"after sub-step {k} of cycle {cycle}")
+            assert at_rest == (active == 0)
+            if at_rest:
+                break

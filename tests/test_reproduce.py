@@ -1,8 +1,8 @@
 """The paper's claims that the model reproduces, over fixed seeds (bounded runs).
 
-Claims it does not yet reproduce (T_all within a factor of two of the paper's 40 cycles, the
-two groups of Fig 12, large intruders faster than medium ones) are reported by
-`seg-env reproduce` and in docs/model.md, and are not tested here: see the open calibration.
+The one claim it does not reproduce, the two groups of Fig 12 (some intruders staying at the
+bottom without wall friction), is reported by `seg-env reproduce` and in docs/model.md and is
+not tested here.
 """
 
 import statistics
@@ -54,3 +54,17 @@ def test_reproduce_command_writes_the_document(tmp_path):
     text = (tmp_path / "reproduction.md").read_text()
     assert "Fig 11" in text and "pile_small" in text
     assert (tmp_path / "images" / "fig11_pile_large.png").exists()
+
+
+def median_t_all(name: str, seeds: range, cap: int) -> float:
+    sc = load_scenario(name)
+    times = [run_until(sc, s, cap, stop_at_t_all=True).t_all for s in seeds]
+    return statistics.median(t if t is not None else np.inf for t in times)
+
+
+def test_fig14_segregation_time_is_within_a_factor_of_two_of_the_papers_40_cycles():
+    assert 20 <= median_t_all("fig14_medium", range(8), 200) <= 80
+
+
+def test_large_intruders_segregate_faster_than_medium_ones():
+    assert median_t_all("fig15_large", range(8), 200) < median_t_all("fig14_medium", range(8), 200)

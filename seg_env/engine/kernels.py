@@ -30,6 +30,7 @@ WALL = -2
 E, NE, NW, W, SW, SE, REST, FALL = 0, 1, 2, 3, 4, 5, 6, 7
 SQRT3_HALF = math.sqrt(3.0) / 2.0
 THIRD_PI = math.pi / 3.0
+FALL_SYNCHRONOUS, FALL_RIGID = 0, 1  # dynamics.fall
 ON_LATTICE_TOL = 1e-6  # |rebound angle - lattice angle| / 60 degrees below which it is on-lattice
 
 
@@ -342,9 +343,136 @@ def substep(owner, stamp, now, centre, kind, vdir, speed, rng, cells, ncells, le
 
 
 @njit(cache=True)
+def move_now(p, step, owner, centre, kind, vdir, speed, ncells, lead, nlead, trail, ntrail,
+             max_speed):  # fmt: skip
+    """Apply one step of particle ``p`` at once, with the speed rule of :func:`substep`."""
+    r = centre[p, 0]
+    c = centre[p, 1]
+    par = r & 1
+    t = kind[p]
+    nr, nc = neighbour(r, c, step)
+    for k in range(ntrail[t, par, step]):
+        owner[r + trail[t, par, step, k, 0], c + trail[t, par, step, k, 1]] = VOID
+    for k in range(nlead[t, par, step]):
+        owner[r + lead[t, par, step, k, 0], c + lead[t, par, step, k, 1]] = p
+    centre[p, 0] = nr
+    centre[p, 1] = nc
+    d = vdir[p]
+    if d == FALL or d == SW or d == SE:
+        if speed[p] < max_speed:
+            speed[p] += 1
+    else:
+        speed[p] -= 1
+        if speed[p] <= 0:
+            vdir[p] = FALL
+            speed[p] = 0
+
+
+@njit(cache=True)
+def substep_rigid(owner, now, centre, kind, vdir, speed, rng, ncells, lead, nlead, trail,
+                  ntrail, extent, mass, restitution, friction, max_speed, fall_jitter, order,
+                  moved):  # fmt: skip
+    """The ``rigid`` fall (``dynamics.fall``), a documented departure: particles move one at a
+    time, lowest first, into cells free at that moment, and passes repeat until none can move,
+    so a particle follows the ones below and beside it in the same sub-step and a lifted bed
+    falls back as a block. Straight down is SW on even sub-steps and SE on odd ones, the same
+    for every particle (so the block keeps its shape), except that with probability
+    ``fall_jitter`` a falling particle picks SW or SE at random. Collisions are resolved
+    after the passes, for the particles that could not move. Returns ``(n_active, n_moved)``.
+    """
+    n = 0
+    anything = False  # a bed at rest (every particle at rest and supported) draws nothing
+    for p in range(centre.shape[0]):
+        r = centre[p, 0]
+        if r >= 0:
+            order[n] = p
+            n += 1
+            if not anything and (vdir[p] != REST or edge_vacant(owner, r, centre[p, 1], r & 1,
+                                                                kind[p], SW, lead, nlead)
+                                 or edge_vacant(owner, r, centre[p, 1], r & 1, kind[p], SE,
+                                                lead, nlead)):  # fmt: skip
+                anything = True
+    if not anything:
+        return 0, 0
+    for i in range(n - 1, 0, -1):  # random order among particles with the same lowest row
+        j = rand_below(rng, i + 1)
+        tmp = order[i]
+        order[i] = order[j]
+        order[j] = tmp
+    height = owner.shape[0]
+    counts = np.zeros(height + 1, np.int64)
+    for i in range(n):
+        p = order[i]
+        counts[centre[p, 0] + extent[kind[p], centre[p, 0] & 1, 0] + 1] += 1
+    for row in range(1, height + 1):
+        counts[row] += counts[row - 1]
+    sorted_ids = np.empty(n, np.int32)
+    for i in range(n):
+        p = order[i]
+        row = centre[p, 0] + extent[kind[p], centre[p, 0] & 1, 0]
+        sorted_ids[counts[row]] = p
+        counts[row] += 1
+    moved[:] = False
+    n_moved = 0
+    progress = True
+    while progress:
+        progress = False
+        for i in range(n):
+            p = sorted_ids[i]
+            if moved[p]:
+                continue
+            r = centre[p, 0]
+            c = centre[p, 1]
+            par = r & 1
+            t = kind[p]
+            d = vdir[p]
+            free_sw = edge_vacant(owner, r, c, par, t, SW, lead, nlead)
+            free_se = edge_vacant(owner, r, c, par, t, SE, lead, nlead)
+            if d == REST:
+                if not free_sw and not free_se:
+                    continue
+                vdir[p] = FALL
+                speed[p] = 0
+                d = FALL
+            if d == FALL:
+                if free_sw and free_se:
+                    if fall_jitter > 0.0 and (fall_jitter >= 1.0 or rand_unit(rng) < fall_jitter):
+                        step = SW if rand_below(rng, 2) == 0 else SE
+                    else:
+                        step = SW if now % 2 == 0 else SE
+                elif free_sw:
+                    step = SW
+                elif free_se:
+                    step = SE
+                else:
+                    continue
+            elif edge_vacant(owner, r, c, par, t, d, lead, nlead):
+                step = d
+            else:
+                continue
+            move_now(p, step, owner, centre, kind, vdir, speed, ncells, lead, nlead, trail,
+                     ntrail, max_speed)  # fmt: skip
+            moved[p] = True
+            n_moved += 1
+            progress = True
+    n_active = n_moved
+    for i in range(n):
+        p = sorted_ids[i]
+        if moved[p] or vdir[p] == REST:
+            continue
+        n_active += 1
+        if vdir[p] == FALL and speed[p] == 0:
+            vdir[p] = REST
+        else:
+            collide(p, vdir[p], owner, centre, kind, vdir, speed, rng, lead, nlead, ncells, mass,
+                    restitution, friction)  # fmt: skip
+    return n_active, n_moved
+
+
+@njit(cache=True)
 def settle(owner, stamp, counters, centre, kind, vdir, speed, rng, cells, ncells, lead, nlead,
-           trail, ntrail, mass, restitution, friction, max_speed, quiet_substeps, max_substeps,
-           active, move, awake):  # fmt: skip
+           trail, ntrail, extent, mass, restitution, friction, max_speed, fall_mode, fall_jitter,
+           quiet_substeps, max_substeps, active, move, awake, moved):  # fmt: skip
     """Sub-steps until no particle is active (at rest: absorbing), ``quiet_substeps`` sub-steps
     in a row move nothing, or ``max_substeps`` is reached; returns
     ``(substeps, moves, at_rest)``."""
@@ -355,9 +483,16 @@ def settle(owner, stamp, counters, centre, kind, vdir, speed, rng, cells, ncells
     awake[:] = 1  # the lift (or a new state) may have changed any support
     while n < max_substeps:
         counters[1] += 1
-        n_active, n_moved = substep(owner, stamp, counters[1], centre, kind, vdir, speed, rng,
-                                    cells, ncells, lead, nlead, trail, ntrail, mass, restitution,
-                                    friction, max_speed, active, move, awake)  # fmt: skip
+        if fall_mode == FALL_RIGID:
+            n_active, n_moved = substep_rigid(owner, counters[1], centre, kind, vdir, speed, rng,
+                                              ncells, lead, nlead, trail, ntrail, extent, mass,
+                                              restitution, friction, max_speed, fall_jitter,
+                                              active, moved)  # fmt: skip
+        else:
+            n_active, n_moved = substep(owner, stamp, counters[1], centre, kind, vdir, speed,
+                                        rng, cells, ncells, lead, nlead, trail, ntrail, mass,
+                                        restitution, friction, max_speed, active, move,
+                                        awake)  # fmt: skip
         n += 1
         moves += n_moved
         if n_active == 0:
@@ -444,8 +579,9 @@ def lift_bed(owner, centre, kind, vdir, speed, cells, ncells, extent, lift, shif
 
 @njit(cache=True)
 def pour(owner, stamp, counters, centre, kind, vdir, speed, rng, cells, ncells, lead, nlead,
-         trail, ntrail, extent, mass, restitution, friction, max_speed, queue, rate, top_row,
-         inner_width, max_substeps, active, move, awake):  # fmt: skip
+         trail, ntrail, extent, mass, restitution, friction, max_speed, fall_mode, fall_jitter,
+         queue, rate, top_row, inner_width, max_substeps, active, move, awake,
+         moved):  # fmt: skip
     """Drop the particles of ``queue`` (ids, in order) from the top until all rest.
 
     Each sub-step up to ``rate`` particles are placed, in queue order, with their top cell on
@@ -483,9 +619,15 @@ def pour(owner, stamp, counters, centre, kind, vdir, speed, rng, cells, ncells, 
             awake[p] = 1
             placed += 1
         counters[1] += 1
-        n_active, _ = substep(owner, stamp, counters[1], centre, kind, vdir, speed, rng, cells,
-                              ncells, lead, nlead, trail, ntrail, mass, restitution, friction,
-                              max_speed, active, move, awake)  # fmt: skip
+        if fall_mode == FALL_RIGID:
+            n_active, _ = substep_rigid(owner, counters[1], centre, kind, vdir, speed, rng,
+                                        ncells, lead, nlead, trail, ntrail, extent, mass,
+                                        restitution, friction, max_speed, fall_jitter, active,
+                                        moved)  # fmt: skip
+        else:
+            n_active, _ = substep(owner, stamp, counters[1], centre, kind, vdir, speed, rng,
+                                  cells, ncells, lead, nlead, trail, ntrail, mass, restitution,
+                                  friction, max_speed, active, move, awake)  # fmt: skip
         n += 1
         if placed >= queue.shape[0] and n_active == 0:
             break
@@ -495,8 +637,9 @@ def pour(owner, stamp, counters, centre, kind, vdir, speed, rng, cells, ncells, 
 
 @njit(cache=True)
 def tap_cycle(owner, stamp, counters, centre, kind, vdir, speed, rng, cells, ncells, lead, nlead,
-              trail, ntrail, extent, mass, restitution, friction, max_speed, quiet_substeps,
-              max_substeps, lift, active, move, awake, order):  # fmt: skip
+              trail, ntrail, extent, mass, restitution, friction, max_speed, fall_mode,
+              fall_jitter, quiet_substeps, max_substeps, lift, active, move, awake, order,
+              moved):  # fmt: skip
     """One tapping cycle: :func:`lift_bed` (half-cell shift East on even cycles, West on odd
     ones), then :func:`settle`; counts the cycle. Returns
     ``(substeps, moves, at_rest, lifted, rows_lost)``."""
@@ -504,8 +647,8 @@ def tap_cycle(owner, stamp, counters, centre, kind, vdir, speed, rng, cells, nce
     lifted, rows_lost = lift_bed(owner, centre, kind, vdir, speed, cells, ncells, extent, lift,
                                  shift, order)  # fmt: skip
     n, moves, at_rest = settle(owner, stamp, counters, centre, kind, vdir, speed, rng, cells,
-                               ncells, lead, nlead, trail, ntrail, mass, restitution, friction,
-                               max_speed, quiet_substeps, max_substeps, active, move,
-                               awake)  # fmt: skip
+                               ncells, lead, nlead, trail, ntrail, extent, mass, restitution,
+                               friction, max_speed, fall_mode, fall_jitter, quiet_substeps,
+                               max_substeps, active, move, awake, moved)  # fmt: skip
     counters[0] += 1
     return n, moves, at_rest, lifted, rows_lost

@@ -150,6 +150,78 @@ class ReferenceLattice:
         self.counters[2] += 1
         return len(active), len(moves)
 
+    def substep_rigid(self, fall_jitter: float) -> tuple[int, int]:
+        """The ``rigid`` fall: one at a time, lowest first, passes until nothing can move."""
+        self.counters[1] += 1
+        now = self.counters[1]
+        order = [p for p in range(len(self.centre)) if self.centre[p][0] >= 0]
+        if all(self.vdir[p] == REST and not self.free(p, SW) and not self.free(p, SE)
+               for p in order):  # fmt: skip
+            self.counters[2] += 1
+            return 0, 0
+        for i in range(len(order) - 1, 0, -1):
+            j = self.stream.rand_below(i + 1)
+            order[i], order[j] = order[j], order[i]
+        lowest = {p: min(r for r, _ in self.cells_at(p, self.centre[p])) for p in order}
+        order.sort(key=lambda q: lowest[q])  # stable: the shuffle breaks ties
+        moved: set[int] = set()
+        progress = True
+        while progress:
+            progress = False
+            for p in order:
+                if p in moved:
+                    continue
+                sw, se = self.free(p, SW), self.free(p, SE)
+                if self.vdir[p] == REST:
+                    if not sw and not se:
+                        continue
+                    self.vdir[p], self.speed[p] = FALL, 0
+                d = self.vdir[p]
+                if d == FALL:
+                    if sw and se:
+                        jitter = fall_jitter > 0 and (
+                            fall_jitter >= 1 or self.stream.rand_unit() < fall_jitter
+                        )
+                        if jitter:
+                            step = SW if self.stream.rand_below(2) == 0 else SE
+                        else:
+                            step = SW if now % 2 == 0 else SE
+                    elif sw or se:
+                        step = SW if sw else SE
+                    else:
+                        continue
+                elif self.free(p, d):
+                    step = d
+                else:
+                    continue
+                self._apply(p, step)
+                moved.add(p)
+                progress = True
+        active = len(moved)
+        for p in order:
+            if p in moved or self.vdir[p] == REST:
+                continue
+            active += 1
+            if self.vdir[p] == FALL and self.speed[p] == 0:
+                self.vdir[p] = REST
+            else:
+                self.collide(p, self.vdir[p])
+        self.counters[2] += 1
+        return active, len(moved)
+
+    def _apply(self, p: int, step: int) -> None:
+        for c in self.cells_at(p, self.centre[p]):
+            del self.occupant[c]
+        self.centre[p] = self.stepped(self.centre[p], step)
+        for c in self.cells_at(p, self.centre[p]):
+            self.occupant[c] = p
+        if self.vdir[p] in (FALL, SW, SE):
+            self.speed[p] = min(self.speed[p] + 1, self.max_speed)
+        else:
+            self.speed[p] -= 1
+            if self.speed[p] <= 0:
+                self.vdir[p], self.speed[p] = FALL, 0
+
     def lift(self, lift: np.ndarray, shift: int) -> None:
         """Lift from the top down (lowest row, highest first; ties by id), cut back to fit."""
         placed = [p for p in range(len(self.centre)) if self.centre[p][0] >= 0]

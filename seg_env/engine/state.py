@@ -87,6 +87,7 @@ class Workspace:
         self.move = np.zeros(n, np.int32)
         self.order = np.zeros(n, np.int32)
         self.awake = np.ones(n, np.uint8)
+        self.moved = np.zeros(n, np.bool_)
 
     def fresh_stamp(self) -> None:
         """Forget the claims of earlier sub-steps (after a state was set)."""
@@ -143,6 +144,11 @@ def floor_positions(scenario: Scenario, tables: ShapeTables, kinds: list[int]) -
     return positions
 
 
+def fall_mode(dyn: Dynamics) -> int:
+    """The kernels' code for ``dynamics.fall``."""
+    return kernels.FALL_RIGID if dyn.fall == "rigid" else kernels.FALL_SYNCHRONOUS
+
+
 def settle(
     state: LatticeState, work: Workspace, dyn: Dynamics, quiet_substeps: int, max_substeps: int
 ) -> tuple[int, int, bool]:
@@ -150,9 +156,9 @@ def settle(
     t = work.tables
     n, moves, at_rest = kernels.settle(
         state.owner, work.stamp, state.counters, state.centre, state.kind, state.vdir,
-        state.speed, state.rng, t.cells, t.ncells, t.lead, t.nlead, t.trail, t.ntrail, t.mass,
-        dyn.restitution, dyn.friction, dyn.max_speed, quiet_substeps, max_substeps, work.active,
-        work.move, work.awake,
+        state.speed, state.rng, t.cells, t.ncells, t.lead, t.nlead, t.trail, t.ntrail, t.extent,
+        t.mass, dyn.restitution, dyn.friction, dyn.max_speed, fall_mode(dyn), dyn.fall_jitter,
+        quiet_substeps, max_substeps, work.active, work.move, work.awake, work.moved,
     )  # fmt: skip
     return int(n), int(moves), bool(at_rest)
 
@@ -165,8 +171,9 @@ def tap(
     n, moves, at_rest, lifted, lost = kernels.tap_cycle(
         state.owner, work.stamp, state.counters, state.centre, state.kind, state.vdir,
         state.speed, state.rng, t.cells, t.ncells, t.lead, t.nlead, t.trail, t.ntrail, t.extent,
-        t.mass, dyn.restitution, dyn.friction, dyn.max_speed, dyn.quiet_substeps,
-        dyn.max_substeps, lift, work.active, work.move, work.awake, work.order,
+        t.mass, dyn.restitution, dyn.friction, dyn.max_speed, fall_mode(dyn), dyn.fall_jitter,
+        dyn.quiet_substeps, dyn.max_substeps, lift, work.active, work.move, work.awake,
+        work.order, work.moved,
     )  # fmt: skip
     return int(n), int(moves), bool(at_rest), int(lifted), int(lost)
 
@@ -183,9 +190,9 @@ def _pour(state: LatticeState, work: Workspace, scenario: Scenario, queue: np.nd
     _, placed = kernels.pour(
         state.owner, work.stamp, state.counters, state.centre, state.kind, state.vdir,
         state.speed, state.rng, t.cells, t.ncells, t.lead, t.nlead, t.trail, t.ntrail, t.extent,
-        t.mass, dyn.restitution, dyn.friction, dyn.max_speed, queue.astype(np.int32),
-        init.pour_rate, top_row, scenario.container.width, init.max_substeps, work.active,
-        work.move, work.awake,
+        t.mass, dyn.restitution, dyn.friction, dyn.max_speed, fall_mode(dyn), dyn.fall_jitter,
+        queue.astype(np.int32), init.pour_rate, top_row, scenario.container.width,
+        init.max_substeps, work.active, work.move, work.awake, work.moved,
     )  # fmt: skip
     if placed < queue.shape[0]:
         raise ValueError(

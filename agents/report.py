@@ -8,6 +8,7 @@ the comparison of PPO with the best fixed schedule are written from those number
 from __future__ import annotations
 
 import argparse
+import csv
 import shutil
 from pathlib import Path
 
@@ -40,11 +41,20 @@ def main() -> None:
             shutil.copy(bench / plot, images / f"{name}_{plot}")
         ppo_row = next(r for r in rows if r["policy"].startswith("ppo:"))
         best = next(r for r in rows if not r["policy"].startswith("ppo:"))
-        verdict = (
-            f"PPO **beats** the best fixed schedule, `{best['policy']}`"
-            if ppo_row["_return"] > best["_return"]
-            else f"PPO **does not beat** the best fixed schedule, `{best['policy']}`"
-        )
+        with open(bench / "episodes.csv") as handle:
+            episodes = list(csv.DictReader(handle))
+        ppo_mean, ppo_half = harness.ci95([float(e["episode_return"]) for e in episodes
+                                           if e["policy"] == ppo_row["policy"]])  # fmt: skip
+        best_mean, best_half = harness.ci95([float(e["episode_return"]) for e in episodes
+                                             if e["policy"] == best["policy"]])  # fmt: skip
+        overlap = abs(ppo_mean - best_mean) <= (ppo_half + best_half)
+        if overlap:
+            verdict = (f"PPO **matches** the best fixed schedule, `{best['policy']}` (their "
+                       "95 % intervals overlap)")  # fmt: skip
+        elif ppo_mean > best_mean:
+            verdict = f"PPO **beats** the best fixed schedule, `{best['policy']}`"
+        else:
+            verdict = f"PPO **does not beat** the best fixed schedule, `{best['policy']}`"
         sections.append(
             f"## {env_id}\n\n"
             f"PPO: {trained['timesteps']:,} timesteps (zoo config `configs/agents/ppo.yml`, "
@@ -60,8 +70,9 @@ def main() -> None:
             f"![returns](images/{name}_returns.png)\n"
         )
     why = (
-        "## Why PPO falls short of the best schedule here\n\n"
-        "Where PPO loses above, these are the likely reasons (not yet tested one by one):\n\n"
+        "## Why PPO does no better than the best schedule here\n\n"
+        "Where PPO does not clearly win above, these are the likely reasons (not yet tested one "
+        "by one):\n\n"
         "- **Budget.** The zoo config trains for about 1,000 episodes; the effect of a lift "
         "profile on S builds up over tens of cycles, a long credit-assignment horizon for "
         "that budget.\n"
@@ -76,7 +87,7 @@ def main() -> None:
         "Longer training, a discrete action head (`action: discrete`) or a tuned entropy "
         "bonus are the obvious next experiments.\n"
     )
-    lost = any("does not beat" in section for section in sections)
+    lost = any("does not beat" in sec or "matches" in sec for sec in sections)
     text = (
         "# Benchmarks of excitation schedules\n\n"
         "Written by `make baselines` (`python -m agents.report`); every number below comes "

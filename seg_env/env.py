@@ -130,7 +130,7 @@ class VibratoryBedEnv(gym.Env):
 
     `scenario` (bundled name, YAML path, mapping or Scenario), `task` ("mixing" | "separation"),
     `n_zones` (5), `max_lift` (5 rows, at most the headroom), `min_mean_lift` (rows; 1.0 for
-    mixing, 0 for separation), `energy_cost` (0.1 mixing, 0.05 separation), `obs` ("features" |
+    mixing, 0 for separation), `energy_cost` (0.1 mixing, 0.002 separation), `obs` ("features" |
     "image" | "surface"), `action` ("continuous" | "discrete"), `render_mode` ("rgb_array" |
     "ansi" | "human"), `horizon` (200, cycles of the cycle-fraction feature), `n_bands` (3),
     `bank_size` (16).
@@ -174,7 +174,7 @@ class VibratoryBedEnv(gym.Env):
             )
         self.min_mean_lift = float(min_mean_lift)
         if energy_cost is None:
-            energy_cost = 0.1 if task == "mixing" else 0.05
+            energy_cost = 0.1 if task == "mixing" else 0.002  # see docs/benchmarks.md
         if not _is_number(energy_cost) or not np.isfinite(energy_cost) or energy_cost < 0:
             raise ValueError(f"energy_cost: got {energy_cost!r}, expected a number >= 0")
         self.energy_cost = float(energy_cost)

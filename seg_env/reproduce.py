@@ -7,6 +7,7 @@ cap and reported as such ("> cap" and a count), never dropped.
 
 from __future__ import annotations
 
+import dataclasses
 import statistics
 from dataclasses import dataclass
 from pathlib import Path
@@ -18,6 +19,16 @@ from seg_env.engine import Simulation
 from seg_env.scenario import Scenario, load_scenario
 
 FIGURES = ("fig11", "fig12", "fig14", "fig15", "fig16")
+#: The calibrated dynamics (docs/model.md, "Calibration"): every run here uses them.
+CALIBRATED = {"fall": "rigid", "fall_jitter": 0.05}
+
+
+def calibrated(name: str) -> Scenario:
+    """A bundled scenario with the calibrated dynamics."""
+    scenario = load_scenario(name)
+    return dataclasses.replace(
+        scenario, dynamics=dataclasses.replace(scenario.dynamics, **CALIBRATED)
+    )
 
 
 @dataclass
@@ -93,7 +104,7 @@ def fig11(seeds: int, images: Path) -> str:
     for name in ("pile_small", "pile_medium", "pile_large"):
         values = []
         for seed in range(seeds):
-            snap = Simulation(name, seed=seed).snapshot()
+            snap = Simulation(calibrated(name), seed=seed).snapshot()
             values.append(metrics.packing_fraction(snap))
             if seed == 0:
                 pictures.append(save_frame(snap, images / f"fig11_{name}.png"))
@@ -114,7 +125,7 @@ def fig12(seeds: int, cycles: int, images: Path) -> str:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    scenario = load_scenario("fig12_no_friction")
+    scenario = calibrated("fig12_no_friction")
     heights = []
     picture = ""
     for seed in range(seeds):
@@ -149,9 +160,9 @@ def fig12(seeds: int, cycles: int, images: Path) -> str:
 
 
 def fig14_15(name: str, figure: str, seeds: int, cycles: int, images: Path) -> tuple[str, list]:
-    scenario = load_scenario(name)
+    scenario = calibrated(name)
     runs = [run_until(scenario, s, cycles, stop_at_t_all=False) for s in range(seeds)]
-    uniform = load_scenario(name).with_profile(shape="uniform")
+    uniform = scenario.with_profile(shape="uniform")
     flat = [run_until(uniform, s, cycles, stop_at_t_all=False) for s in range(seeds)]
     picture = save_frame(runs[0].final, images / f"{figure}_final.png")
     t_all = [r.t_all for r in runs]
@@ -187,7 +198,7 @@ def fig16(seeds: int, cycles: int, images: Path) -> str:
     for k, name in enumerate(("fig14_medium", "fig15_large")):
         xs, mids, lows, highs = [], [], [], []
         for h in range(1, 6):
-            sc = load_scenario(name).with_profile(amplitude=h)
+            sc = calibrated(name).with_profile(amplitude=h)
             times = [run_until(sc, s, cycles, stop_at_t_all=True).t_all for s in range(seeds)]
             values = np.array([t if t is not None else cycles for t in times], float)
             xs.append(h + (k - 0.5) * 0.1)
@@ -216,7 +227,8 @@ def reproduce(figures: list[str], seeds: int, cycles: int, out: Path) -> Path:
     images.mkdir(parents=True, exist_ok=True)
     parts = ["# Reproduction of the paper's figures", "",
              f"Written by `seg-env reproduce {' '.join(figures)} --seeds {seeds} "
-             f"--max-cycles {cycles}`; every number below comes from that command. Seeds "
+             f"--max-cycles {cycles}`; every number below comes from that command. All runs "
+             f"use the calibrated dynamics `{CALIBRATED}` (docs/model.md, Calibration). Seeds "
              f"0..{seeds - 1} of each scenario; runs that never reach segregation are censored "
              f"at {cycles} cycles (\"> {cycles}\").", ""]  # fmt: skip
     if "fig11" in figures:

@@ -1,4 +1,4 @@
-"""The paper's claims that the model reproduces, over fixed seeds (bounded runs).
+"""The paper's claims that the calibrated model reproduces, over fixed seeds (bounded runs).
 
 The one claim it does not reproduce, the two groups of Fig 12 (some intruders staying at the
 bottom without wall friction), is reported by `seg-env reproduce` and in docs/model.md and is
@@ -11,14 +11,17 @@ import sys
 
 import numpy as np
 
-from seg_env import Simulation, load_scenario, metrics
-from seg_env.reproduce import run_until
+from seg_env import Simulation, metrics
+from seg_env.reproduce import calibrated, run_until
 
 
 def test_piles_pack_in_the_papers_order():
     packing = {
         name: np.mean(
-            [metrics.packing_fraction(Simulation(name, seed=s).snapshot()) for s in (0, 1)]
+            [
+                metrics.packing_fraction(Simulation(calibrated(name), seed=s).snapshot())
+                for s in (0, 1)
+            ]
         )  # fmt: skip
         for name in ("pile_small", "pile_medium", "pile_large")
     }
@@ -29,7 +32,7 @@ def test_piles_pack_in_the_papers_order():
 
 def test_segregation_is_faster_at_h4_than_at_h2_with_wall_friction():
     def median_t_all(h):
-        sc = load_scenario("fig14_medium").with_profile(amplitude=h)
+        sc = calibrated("fig14_medium").with_profile(amplitude=h)
         times = [run_until(sc, s, 100, stop_at_t_all=True).t_all for s in range(4)]
         return statistics.median(t if t is not None else np.inf for t in times)
 
@@ -37,7 +40,7 @@ def test_segregation_is_faster_at_h4_than_at_h2_with_wall_friction():
 
 
 def test_wall_friction_builds_a_central_heap_and_a_uniform_lift_does_not():
-    wall = load_scenario("fig14_medium")
+    wall = calibrated("fig14_medium")
     flat = wall.with_profile(shape="uniform")
     heap_wall = np.mean([run_until(wall, s, 60, stop_at_t_all=False).heap for s in (0, 1)])
     heap_flat = np.mean([run_until(flat, s, 60, stop_at_t_all=False).heap for s in (0, 1)])
@@ -57,7 +60,7 @@ def test_reproduce_command_writes_the_document(tmp_path):
 
 
 def median_t_all(name: str, seeds: range, cap: int) -> float:
-    sc = load_scenario(name)
+    sc = calibrated(name)
     times = [run_until(sc, s, cap, stop_at_t_all=True).t_all for s in seeds]
     return statistics.median(t if t is not None else np.inf for t in times)
 

@@ -387,11 +387,20 @@ def substep_rigid(owner, now, centre, kind, vdir, speed, rng, ncells, lead, nlea
         if r >= 0:
             order[n] = p
             n += 1
-            if not anything and (vdir[p] != REST or edge_vacant(owner, r, centre[p, 1], r & 1,
-                                                                kind[p], SW, lead, nlead)
-                                 or edge_vacant(owner, r, centre[p, 1], r & 1, kind[p], SE,
-                                                lead, nlead)):  # fmt: skip
-                anything = True
+            if not anything:
+                if vdir[p] != REST:
+                    anything = True
+                else:
+                    c = centre[p, 1]
+                    if ncells[kind[p]] == 1:
+                        par = r & 1
+                        anything = owner[r - 1, c - 1 + par] == VOID or (
+                            owner[r - 1, c + par] == VOID
+                        )
+                    else:
+                        anything = edge_vacant(owner, r, c, r & 1, kind[p], SW, lead, nlead) or (
+                            edge_vacant(owner, r, c, r & 1, kind[p], SE, lead, nlead)
+                        )
     if not anything:
         return 0, 0
     for i in range(n - 1, 0, -1):  # random order among particles with the same lowest row
@@ -426,8 +435,13 @@ def substep_rigid(owner, now, centre, kind, vdir, speed, rng, ncells, lead, nlea
             par = r & 1
             t = kind[p]
             d = vdir[p]
-            free_sw = edge_vacant(owner, r, c, par, t, SW, lead, nlead)
-            free_se = edge_vacant(owner, r, c, par, t, SE, lead, nlead)
+            single = ncells[t] == 1
+            if single:
+                free_sw = owner[r - 1, c - 1 + par] == VOID
+                free_se = owner[r - 1, c + par] == VOID
+            else:
+                free_sw = edge_vacant(owner, r, c, par, t, SW, lead, nlead)
+                free_se = edge_vacant(owner, r, c, par, t, SE, lead, nlead)
             if d == REST:
                 if not free_sw and not free_se:
                     continue
@@ -446,12 +460,32 @@ def substep_rigid(owner, now, centre, kind, vdir, speed, rng, ncells, lead, nlea
                     step = SE
                 else:
                     continue
+            elif single:
+                nr, nc = neighbour(r, c, d)
+                if owner[nr, nc] != VOID:
+                    continue
+                step = d
             elif edge_vacant(owner, r, c, par, t, d, lead, nlead):
                 step = d
             else:
                 continue
-            move_now(p, step, owner, centre, kind, vdir, speed, ncells, lead, nlead, trail,
-                     ntrail, max_speed)  # fmt: skip
+            if single:
+                nr, nc = neighbour(r, c, step)
+                owner[r, c] = VOID
+                owner[nr, nc] = p
+                centre[p, 0] = nr
+                centre[p, 1] = nc
+                if d == FALL or d == SW or d == SE:
+                    if speed[p] < max_speed:
+                        speed[p] += 1
+                else:
+                    speed[p] -= 1
+                    if speed[p] <= 0:
+                        vdir[p] = FALL
+                        speed[p] = 0
+            else:
+                move_now(p, step, owner, centre, kind, vdir, speed, ncells, lead, nlead, trail,
+                         ntrail, max_speed)  # fmt: skip
             moved[p] = True
             n_moved += 1
             progress = True

@@ -225,8 +225,9 @@ def reproduce(figures: list[str], seeds: int, cycles: int, out: Path) -> Path:
     """Run the figures' experiments and write ``out/reproduction.md`` with its pictures."""
     images = out / "images"
     images.mkdir(parents=True, exist_ok=True)
+    which = "all" if list(figures) == list(FIGURES) else " ".join(figures)
     parts = ["# Reproduction of the paper's figures", "",
-             f"Written by `seg-env reproduce {' '.join(figures)} --seeds {seeds} "
+             f"Written by `seg-env reproduce {which} --seeds {seeds} "
              f"--max-cycles {cycles}`; every number below comes from that command. All runs "
              f"use the calibrated dynamics `{CALIBRATED}` (docs/model.md, Calibration). Seeds "
              f"0..{seeds - 1} of each scenario; runs that never reach segregation are censored "

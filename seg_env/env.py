@@ -244,19 +244,28 @@ class VibratoryBedEnv(gym.Env):
         arr = arr.astype(np.float64)
         if not np.all(np.isfinite(arr)):
             raise ValueError(f"action: got {arr.tolist()}, expected finite values")
+        lift, clipped = self.lift_rows(arr[None])
+        return lift[0], bool(clipped[0])
+
+    def lift_rows(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The action pipeline on validated, finite float64 actions ``(n, n_zones)``: lifts
+        ``(n, width)`` int64 and, per row, whether it was clipped (the vector env shares it)."""
         if self.action_mode == "continuous":
-            clipped = np.clip(arr, -1.0, 1.0)
+            clipped = np.clip(actions, -1.0, 1.0)
             commanded = (clipped + 1.0) / 2.0 * self.max_lift
         else:
-            clipped = np.clip(np.floor(arr), 0, self.max_lift)
+            clipped = np.clip(np.floor(actions), 0, self.max_lift)
             commanded = clipped
-        was_clipped = bool(np.any(clipped != arr))
-        profile = np.interp(self._columns, self._zone_centres, commanded) * self._attenuation
-        mean = profile.mean()
-        if mean < self.min_mean_lift:
-            profile = profile + (self.min_mean_lift - mean)
-        profile = np.clip(profile, 0.0, self.max_lift)
-        return np.floor(profile + 0.5).astype(np.int64), was_clipped
+        was_clipped = np.any(clipped != actions, axis=1)
+        lifts = np.empty((actions.shape[0], self._columns.size), np.int64)
+        for i, row in enumerate(commanded):
+            profile = np.interp(self._columns, self._zone_centres, row) * self._attenuation
+            mean = profile.mean()
+            if mean < self.min_mean_lift:
+                profile = profile + (self.min_mean_lift - mean)
+            profile = np.clip(profile, 0.0, self.max_lift)
+            lifts[i] = np.floor(profile + 0.5)
+        return lifts, was_clipped
 
     # ------------------------------------------------------------------ Gymnasium API
 

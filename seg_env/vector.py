@@ -161,22 +161,7 @@ class VibratoryBedVectorEnv(VectorEnv):
         arr = arr.astype(np.float64)
         if not np.all(np.isfinite(arr)):
             raise ValueError("actions: got non-finite values, expected finite ones")
-        if first.action_mode == "continuous":
-            clipped = np.clip(arr, -1.0, 1.0)
-            commanded = (clipped + 1.0) / 2.0 * first.max_lift
-        else:
-            clipped = np.clip(np.floor(arr), 0, first.max_lift)
-            commanded = clipped
-        was_clipped = np.any(clipped != arr, axis=1)
-        rows = np.empty((self.num_envs, first.scenario.container.width))
-        for i in range(self.num_envs):  # np.interp per row, as the single env does
-            rows[i] = np.interp(first._columns, first._zone_centres, commanded[i])
-        profile = rows * first._attenuation
-        mean = np.array([row.mean() for row in profile])  # the single env's sums, exactly
-        low = mean < first.min_mean_lift
-        profile[low] += (first.min_mean_lift - mean[low])[:, None]
-        profile = np.clip(profile, 0.0, first.max_lift)
-        return np.floor(profile + 0.5).astype(np.int64), was_clipped
+        return first.lift_rows(arr)
 
     def advance(self, actions: Any, mask: np.ndarray) -> tuple:
         """Step the envs in ``mask``; returns obs, rewards, terminated, truncated and a list of

@@ -171,6 +171,17 @@ def collide(p, d, owner, centre, kind, vdir, speed, rng, lead, nlead, ncells, ma
 
 
 @njit(cache=True)
+def after_step(d, s, max_speed):
+    """Direction and speed after one step: going down gains a unit of speed (up to
+    ``max_speed``), going up or sideways loses one, and at zero the particle turns to FALL."""
+    if d == FALL or d == SW or d == SE:
+        return d, min(s + 1, max_speed)
+    if s - 1 <= 0:
+        return FALL, 0
+    return d, s - 1
+
+
+@njit(cache=True)
 def wake_above(owner, awake, r, c):
     """Mark for a support check the particles on the NE and NW neighbours of a vacated cell:
     the only ones whose SW or SE move that cell can free."""
@@ -329,15 +340,7 @@ def substep(owner, stamp, now, centre, kind, vdir, speed, rng, cells, ncells, le
                 owner[r + lead[t, par, step, k, 0], c + lead[t, par, step, k, 1]] = p
         centre[p, 0] = nr
         centre[p, 1] = nc
-        d = vdir[p]
-        if d == FALL or d == SW or d == SE:
-            if speed[p] < max_speed:
-                speed[p] += 1
-        else:
-            speed[p] -= 1
-            if speed[p] <= 0:
-                vdir[p] = FALL
-                speed[p] = 0
+        vdir[p], speed[p] = after_step(vdir[p], speed[p], max_speed)
         n_moved += 1
     return n_active, n_moved
 
@@ -357,15 +360,7 @@ def move_now(p, step, owner, centre, kind, vdir, speed, ncells, lead, nlead, tra
         owner[r + lead[t, par, step, k, 0], c + lead[t, par, step, k, 1]] = p
     centre[p, 0] = nr
     centre[p, 1] = nc
-    d = vdir[p]
-    if d == FALL or d == SW or d == SE:
-        if speed[p] < max_speed:
-            speed[p] += 1
-    else:
-        speed[p] -= 1
-        if speed[p] <= 0:
-            vdir[p] = FALL
-            speed[p] = 0
+    vdir[p], speed[p] = after_step(vdir[p], speed[p], max_speed)
 
 
 @njit(cache=True)
@@ -475,14 +470,7 @@ def substep_rigid(owner, now, centre, kind, vdir, speed, rng, ncells, lead, nlea
                 owner[nr, nc] = p
                 centre[p, 0] = nr
                 centre[p, 1] = nc
-                if d == FALL or d == SW or d == SE:
-                    if speed[p] < max_speed:
-                        speed[p] += 1
-                else:
-                    speed[p] -= 1
-                    if speed[p] <= 0:
-                        vdir[p] = FALL
-                        speed[p] = 0
+                vdir[p], speed[p] = after_step(d, speed[p], max_speed)
             else:
                 move_now(p, step, owner, centre, kind, vdir, speed, ncells, lead, nlead, trail,
                          ntrail, max_speed)  # fmt: skip

@@ -136,17 +136,7 @@ class ReferenceLattice:
                 claimed |= cells
                 moves.append((p, step))
         for p, step in moves:
-            for c in self.cells_at(p, self.centre[p]):
-                del self.occupant[c]
-            self.centre[p] = self.stepped(self.centre[p], step)
-            for c in self.cells_at(p, self.centre[p]):
-                self.occupant[c] = p
-            if self.vdir[p] in (FALL, SW, SE):
-                self.speed[p] = min(self.speed[p] + 1, self.max_speed)
-            else:
-                self.speed[p] -= 1
-                if self.speed[p] <= 0:
-                    self.vdir[p], self.speed[p] = FALL, 0
+            self._apply(p, step)
         self.counters[2] += 1
         return len(active), len(moves)
 

@@ -18,7 +18,6 @@ from __future__ import annotations
 
 from typing import Any
 
-import gymnasium as gym
 import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
@@ -395,13 +394,3 @@ class SB3VecEnv(VecEnvBase):
 
     def get_images(self) -> list[np.ndarray | None]:
         return [env.render() for env in self.venv.envs]
-
-
-def make_vector_env(num_envs: int = 1, **kwargs: Any) -> VibratoryBedVectorEnv:
-    """The native vector env (what ``gymnasium.make_vec(..., "vector_entry_point")`` builds)."""
-    return VibratoryBedVectorEnv(num_envs=num_envs, **kwargs)
-
-
-def sync_reference(env_id: str, num_envs: int, **kwargs: Any) -> gym.vector.VectorEnv:
-    """The same envs in a plain ``SyncVectorEnv``, for comparisons."""
-    return gym.make_vec(env_id, num_envs=num_envs, vectorization_mode="sync", **kwargs)

@@ -26,6 +26,16 @@ def reference_of(sim: Simulation) -> ReferenceLattice:
                             d.max_speed)  # fmt: skip
 
 
+def lift_both(sim: Simulation, rng: np.random.Generator, cycle: int) -> ReferenceLattice:
+    """A random lift applied to the kernel state and to a reference built from it."""
+    lift = rng.integers(0, sim.scenario.container.headroom + 1, sim.width).astype(np.int64)
+    shift = 1 if cycle % 2 == 0 else -1
+    ref = reference_of(sim)
+    ref.lift(lift, shift)
+    kernel_lift(sim, lift, shift)
+    return ref
+
+
 def assert_same(sim: Simulation, ref: ReferenceLattice, when: str) -> None:
     mine = sim.state
     theirs = ref.to_state()
@@ -51,11 +61,7 @@ def test_kernels_match_the_reference_step_by_step(seed, width, small, friction, 
     rng = np.random.default_rng(seed)
     checked_collisions = 0
     for cycle in range(4):
-        lift = rng.integers(0, sim.scenario.container.headroom + 1, sim.width).astype(np.int64)
-        shift = 1 if cycle % 2 == 0 else -1
-        ref = reference_of(sim)
-        ref.lift(lift, shift)
-        kernel_lift(sim, lift, shift)
+        ref = lift_both(sim, rng, cycle)
         assert_same(sim, ref, f"after the lift of cycle {cycle}")
         for k in range(200):
             before = sim.state.speed.copy()
@@ -96,11 +102,7 @@ def test_rigid_fall_matches_the_reference(seed, jitter):
     sim = Simulation(load_scenario(data), seed=seed)
     rng = np.random.default_rng(seed)
     for cycle in range(3):
-        lift = rng.integers(0, sim.scenario.container.headroom + 1, sim.width).astype(np.int64)
-        shift = 1 if cycle % 2 == 0 else -1
-        ref = reference_of(sim)
-        ref.lift(lift, shift)
-        kernel_lift(sim, lift, shift)
+        ref = lift_both(sim, rng, cycle)
         for k in range(200):
             active, _ = ref.substep_rigid(jitter)
             at_rest = settle(sim.state, sim._work, sim.scenario.dynamics, 1, 1)[2]

@@ -88,7 +88,8 @@ def build_parser() -> argparse.ArgumentParser:
     sim.set_defaults(run=_simulate)
     rep = sub.add_parser("reproduce", help="the paper's figures beside the model's results")
     rep.add_argument("figure", nargs="?", default="all",
-                     choices=["fig11", "fig12", "fig14", "fig15", "fig16", "all"])  # fmt: skip
+                     choices=["fig11", "fig12", "fig14", "fig15", "fig16", "calibration",
+                              "all"])  # fmt: skip
     rep.add_argument("--seeds", type=int, default=8, help="seeds 0..N-1 per scenario")
     rep.add_argument("--max-cycles", type=int, default=200, help="cycle cap (censoring)")
     rep.add_argument("--out", default="docs", help="folder of reproduction.md (default docs)")

@@ -18,16 +18,22 @@ from seg_env import metrics, render
 from seg_env.engine import Simulation
 from seg_env.scenario import Scenario, load_scenario
 
-FIGURES = ("fig11", "fig12", "fig14", "fig15", "fig16")
+FIGURES = ("fig11", "fig12", "fig14", "fig15", "fig16", "calibration")
 #: The calibrated dynamics (docs/model.md, "Calibration"): every run here uses them.
-CALIBRATED = {"fall": "rigid", "fall_jitter": 0.05}
+CALIBRATED = {"fall": "rigid", "fall_jitter": 0.03}
+#: The paper's uniform lift (Fig 12): an even amplitude, so a true translation on this lattice.
+UNIFORM_AMPLITUDE = 4
 
 
-def calibrated(name: str) -> Scenario:
-    """A bundled scenario with the calibrated dynamics."""
+#: The values of ``dynamics.fall_jitter`` that the calibration table compares.
+JITTERS = (0.0, 0.01, 0.02, 0.03, 0.04, 0.05, 0.1)
+
+
+def calibrated(name: str, **dynamics: float | str) -> Scenario:
+    """A bundled scenario with the calibrated dynamics (and any ``dynamics`` overrides)."""
     scenario = load_scenario(name)
     return dataclasses.replace(
-        scenario, dynamics=dataclasses.replace(scenario.dynamics, **CALIBRATED)
+        scenario, dynamics=dataclasses.replace(scenario.dynamics, **{**CALIBRATED, **dynamics})
     )
 
 
@@ -38,23 +44,31 @@ class Run:
     seed: int
     t_first: int | None
     t_all: int | None
-    heap: float  # rows: mean surface of the middle third minus that of the outer thirds
+    heap: float  # rows: growth of heap_height from the initial bed to the last quarter
     final: dict
 
 
 def heap_height(snapshot: dict) -> float:
-    """Mean free-surface height of the middle third of the columns minus the outer thirds'."""
+    """Mean free-surface height of the middle third of the columns minus the outer thirds',
+    over the columns topped by a small particle (a risen intruder's bump is not a heap); NaN
+    when intruders top every column of a part."""
     surface = metrics.surface_height(snapshot).astype(float)
+    owner = metrics.surface_owner(snapshot)
+    small = (owner >= 0) & (snapshot["particle_species"][np.maximum(owner, 0)] == metrics.SMALL)
     third = surface.size // 3
-    middle = surface[third : surface.size - third].mean()
-    outer = np.concatenate([surface[:third], surface[surface.size - third :]]).mean()
-    return float(middle - outer)
+    middle = np.zeros(surface.size, bool)
+    middle[third : surface.size - third] = True
+    if not (middle & small).any() or not (~middle & small).any():
+        return float("nan")
+    return float(surface[middle & small].mean() - surface[~middle & small].mean())
 
 
 def run_until(scenario: Scenario, seed: int, cycles: int, stop_at_t_all: bool) -> Run:
     """Run up to ``cycles`` cycles of the scenario's profile, timing T_first and T_all; the
-    heap is averaged over the last quarter of the cycles run."""
+    heap is the growth of `heap_height`, averaged over the last quarter of the cycles run, from
+    that of the initial bed (a poured bed is already about 2 rows higher in the middle)."""
     sim = Simulation(scenario, seed=seed)
+    heap0 = heap_height(sim.snapshot())
     t_first = t_all = None
     heaps = []
     for k in range(1, cycles + 1):
@@ -69,7 +83,7 @@ def run_until(scenario: Scenario, seed: int, cycles: int, stop_at_t_all: bool) -
                 break
         if k > cycles * 3 // 4:
             heaps.append(heap_height(snap))
-    heap = float(np.mean(heaps)) if heaps else float("nan")
+    heap = float(np.nanmean(heaps)) - heap0 if np.isfinite(heaps).any() else float("nan")
     return Run(seed, t_first, t_all, heap, sim.snapshot())
 
 
@@ -78,6 +92,23 @@ def median_censored(times: list[int | None], cap: int) -> str:
     values = sorted(t if t is not None else np.inf for t in times)
     m = statistics.median(values)
     return f"> {cap}" if not np.isfinite(m) else f"{m:g}"
+
+
+def sooner(times: list[int | None], other: list[int | None], cap: int) -> bool:
+    """Are ``times`` sooner than ``other``, counting censored runs (None) as later than ``cap``?
+
+    True when, at every cycle up to the cap, at least as many runs of ``times`` as of ``other``
+    have got there, and more at some cycle: the empirical distribution of ``times`` is earlier,
+    which stays meaningful where medians are censored.
+    """
+    ahead = False
+    for t in range(1, cap + 1):
+        a = sum(x is not None and x <= t for x in times)
+        b = sum(x is not None and x <= t for x in other)
+        if a < b:
+            return False
+        ahead = ahead or a > b
+    return ahead
 
 
 def describe_times(times: list[int | None], cap: int) -> str:
@@ -119,66 +150,120 @@ def fig11(seeds: int, images: Path) -> str:
     return "\n".join(lines)
 
 
+def two_groups(z: np.ndarray) -> bool:
+    """Fig 12's split, from intruder centre heights ``z`` as fractions of the bed height.
+
+    Two groups: a bottom group (at least 5 % of the intruders with centres in the lowest fifth
+    of the bed), most intruders (at least half) in the upper half, and a gap between them: the
+    band from 0.2 to 0.5 holds, per unit of height, under half the density of the bottom group.
+    A poured, unshaken bed (intruders spread evenly in height) fails it.
+    """
+    bottom = float(np.mean(z < 0.2))
+    gap = float(np.mean((z >= 0.2) & (z < 0.5)))
+    upper = float(np.mean(z >= 0.5))
+    return bottom >= 0.05 and upper >= 0.5 and gap / 0.3 < 0.5 * bottom / 0.2
+
+
+def fig12_heights(
+    seed: int, checkpoints: tuple[int, ...], **dynamics: float | str
+) -> tuple[dict[int, np.ndarray], dict]:
+    """Intruder centre heights / bed height of ``fig12_no_friction`` at each checkpoint, and
+    the bed at the last one."""
+    sim = Simulation(calibrated("fig12_no_friction", **dynamics), seed=seed)
+    heights = {}
+    for k in range(max(checkpoints) + 1):
+        if k in checkpoints:
+            snap = sim.snapshot()
+            heights[k] = metrics.centre_heights(snap)[metrics.intruder_ids(snap)] / (
+                metrics.bed_height(snap)
+            )
+        if k < max(checkpoints):
+            sim.run_cycle()
+    return heights, sim.snapshot()
+
+
 def fig12(seeds: int, cycles: int, images: Path) -> str:
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    scenario = calibrated("fig12_no_friction")
-    heights = []
-    picture = ""
+    checkpoints = tuple(sorted({0, cycles // 8, cycles // 4, cycles // 2, cycles}))
+    runs = []
     for seed in range(seeds):
-        sim = Simulation(scenario, seed=seed)
-        sim.run(cycles)
-        snap = sim.snapshot()
-        z = metrics.centre_heights(snap)[metrics.intruder_ids(snap)]
-        heights += list(z / metrics.bed_height(snap))
+        heights, final = fig12_heights(seed, checkpoints)
+        runs.append(heights)
         if seed == 0:
-            picture = save_frame(snap, images / "fig12_final.png")
-    heights = np.array(heights)
-    bottom = float(np.mean(heights < 1 / 3))
-    top = float(np.mean(heights > 2 / 3))
+            picture = save_frame(final, images / "fig12_final.png")
+    lines = ["## Fig 12: no wall friction (uniform h = 4)", "",
+             "Paper: the medium particles split into a group that rises to the surface and a "
+             "group that stays at the bottom.", "",
+             f"Ours, over {seeds} seeds ({runs[0][0].size * seeds} intruders); heights are "
+             "intruder centres over the mean bed height; \"two groups\" is "
+             "`seg_env.reproduce.two_groups` (at least 5 % in the lowest fifth, at least half in "
+             "the upper half, and the band 0.2-0.5 under half as dense as the bottom group):", "",
+             "| cycle | lowest fifth | 0.2-0.5 | upper half | two groups |",
+             "| ---: | ---: | ---: | ---: | --- |"]  # fmt: skip
     fig, ax = plt.subplots(figsize=(6, 3.2))
-    ax.hist(heights, bins=20, range=(0, 1.6), color="tab:red")
+    for k in checkpoints:
+        z = np.concatenate([run[k] for run in runs])
+        split = two_groups(z)
+        lines.append(f"| {k} | {np.mean(z < 0.2):.0%} | {np.mean((z >= 0.2) & (z < 0.5)):.0%} "
+                     f"| {np.mean(z >= 0.5):.0%} | {'yes' if split else 'no'} |")  # fmt: skip
+        if k in (0, cycles // 4, cycles):
+            ax.hist(z, bins=20, range=(0, 1.3), histtype="step", linewidth=1.5,
+                    label=f"cycle {k}")  # fmt: skip
     ax.set_xlabel("intruder centre height / bed height")
     ax.set_ylabel("intruders")
-    ax.set_title(f"fig12_no_friction after {cycles} cycles, {seeds} seeds", fontsize=9)
+    ax.set_title(f"fig12_no_friction, {seeds} seeds", fontsize=9)
+    ax.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(images / "fig12_histogram.png", dpi=100)
     plt.close(fig)
-    two = bottom >= 0.1 and top >= 0.1
-    return "\n".join([
-        "## Fig 12: no wall friction (uniform h = 4)", "",
-        "Paper: the medium particles split into a group that rises to the surface and a group "
-        "that stays at the bottom.", "",
-        f"Ours, after {cycles} cycles over {seeds} seeds ({heights.size} intruders): "
-        f"{bottom:.0%} in the bottom third of the bed, {top:.0%} in the top third; "
-        f"{'two groups' if two else 'no group stays at the bottom: not reproduced'}.", "",
-        f"![histogram](images/fig12_histogram.png) ![final bed](images/{picture})", "",
-    ])  # fmt: skip
+    final = two_groups(np.concatenate([run[cycles] for run in runs]))
+    verdict = ("reproduced: after the last cycle a group still lies on the floor, apart from "
+               "the risen one" if final else "not reproduced: no group stays at the bottom "
+               "to the last cycle")  # fmt: skip
+    lines += [
+        "",
+        f"After {cycles} cycles: {verdict}.",
+        "",
+        f"![histogram](images/fig12_histogram.png) ![final bed](images/{picture})",
+        "",
+    ]
+    return "\n".join(lines)
 
 
 def fig14_15(name: str, figure: str, seeds: int, cycles: int, images: Path) -> tuple[str, list]:
     scenario = calibrated(name)
     runs = [run_until(scenario, s, cycles, stop_at_t_all=False) for s in range(seeds)]
-    uniform = scenario.with_profile(shape="uniform")
-    flat = [run_until(uniform, s, cycles, stop_at_t_all=False) for s in range(seeds)]
+    h = int(scenario.container.profile.amplitude)
+    flat = {
+        a: [run_until(scenario.with_profile(shape="uniform", amplitude=a), s, cycles, False)
+            for s in range(seeds)]
+        for a in sorted({h, UNIFORM_AMPLITUDE})
+    }  # fmt: skip
     picture = save_frame(runs[0].final, images / f"{figure}_final.png")
     t_all = [r.t_all for r in runs]
     heap = np.mean([r.heap for r in runs])
-    heap_flat = np.mean([r.heap for r in flat])
+    heap_flat = ", ".join(
+        f"{np.mean([r.heap for r in flat[a]]):.1f} with a uniform lift of {a}" for a in flat
+    )
     values = sorted(t if t is not None else np.inf for t in t_all)
     near = 20 <= statistics.median(values) <= 80
     verdict = "within" if near else "not within"
     text = "\n".join([
-        f"## {figure.capitalize()}: `{name}` with wall friction (h = 3 at the centre)", "",
+        f"## {figure.capitalize()}: `{name}` with wall friction (h = {h} at the centre)", "",
         "Paper: all intruders are at the surface by about 40 cycles; a heap of small particles "
         "forms in the centre; the risen intruders then move toward the walls.", "",
         f"- T_first: {describe_times([r.t_first for r in runs], cycles)}",
         f"- T_all: {describe_times(t_all, cycles)}: {verdict} a factor of two of the paper's 40",
-        f"- heap (middle third minus outer thirds, rows, last quarter of {cycles} cycles): "
-        f"{heap:.1f} with wall friction, {heap_flat:.1f} with a uniform lift",
+        f"- heap (`run_until`: growth of the middle third's mean surface over the outer "
+        f"thirds', in rows, over columns topped by a small particle, from the initial bed to "
+        f"the last quarter of {cycles} cycles; mean over seeds): {heap:.1f} with wall "
+        f"friction, {heap_flat}. An odd uniform lift is not a translation at the walls on "
+        "this lattice (docs/model.md, Excitation) and heaps a little; the paper's uniform lift "
+        f"(Fig 12) is the even h = {UNIFORM_AMPLITUDE}.",
         "", f"![final bed, seed 0](images/{picture})", "",
     ])  # fmt: skip
     return text, t_all
@@ -195,6 +280,7 @@ def fig16(seeds: int, cycles: int, images: Path) -> str:
              "| h | medium T_all | large T_all |", "| ---: | --- | --- |"]  # fmt: skip
     fig, ax = plt.subplots(figsize=(6, 3.5))
     medians = {}
+    raw = {}
     for k, name in enumerate(("fig14_medium", "fig15_large")):
         xs, mids, lows, highs = [], [], [], []
         for h in range(1, 6):
@@ -206,6 +292,7 @@ def fig16(seeds: int, cycles: int, images: Path) -> str:
             lows.append(np.percentile(values, 25))
             highs.append(np.percentile(values, 75))
             medians[(name, h)] = describe_times(times, cycles)
+            raw[(name, h)] = times
         ax.errorbar(xs, mids, yerr=[np.subtract(mids, lows), np.subtract(highs, mids)],
                     marker="o", capsize=3, label=name)  # fmt: skip
     for h in range(1, 6):
@@ -217,8 +304,43 @@ def fig16(seeds: int, cycles: int, images: Path) -> str:
     fig.tight_layout()
     fig.savefig(images / "fig16.png", dpi=100)
     plt.close(fig)
-    lines += ["", "![fig16](images/fig16.png)", ""]
+    lines.append("")
+    for name in ("fig14_medium", "fig15_large"):
+        faster = [sooner(raw[(name, h + 1)], raw[(name, h)], cycles) for h in range(1, 5)]
+        steps = [f"{h}->{h + 1}: {'sooner' if f else 'not sooner'}"
+                 for h, f in zip(range(1, 5), faster, strict=True)]  # fmt: skip
+        lines.append(f"- `{name}`, T_all at the next amplitude (`seg_env.reproduce.sooner`, "
+                     f"censoring counted): {', '.join(steps)}.")  # fmt: skip
+    ratio = [h for h in range(1, 6)
+             if sooner(raw[("fig15_large", h)], raw[("fig14_medium", h)], cycles)]  # fmt: skip
+    lines += [f"- large sooner than medium at h = {', '.join(map(str, ratio)) or 'none'}.",
+              "", "![fig16](images/fig16.png)", ""]  # fmt: skip
     return "\n".join(lines)
+
+
+def calibration(seeds: int, cycles: int) -> str:
+    """The calibration of ``dynamics.fall_jitter``: each value's Fig 12, 14 and 15 results."""
+    lines = ["## Calibration: `dynamics.fall_jitter`", "",
+             "The rigid fall with each value of `fall_jitter` (docs/model.md, Calibration): "
+             f"median T_all of `fig14_medium` and `fig15_large` and Fig 12's split after "
+             f"{cycles} cycles, seeds 0..{seeds - 1}.", "",
+             "| fall_jitter | fig14 T_all | fig15 T_all | fig12: lowest fifth "
+             "| fig12: two groups |",
+             "| ---: | --- | --- | ---: | --- |"]  # fmt: skip
+    for jitter in JITTERS:
+        cells = []
+        for name in ("fig14_medium", "fig15_large"):
+            sc = calibrated(name, fall_jitter=jitter)
+            times = [run_until(sc, s, cycles, stop_at_t_all=True).t_all for s in range(seeds)]
+            censored = sum(t is None for t in times)
+            cells.append(f"{median_censored(times, cycles)} ({censored} censored)")
+        z = np.concatenate(
+            [fig12_heights(s, (cycles,), fall_jitter=jitter)[0][cycles] for s in range(seeds)]
+        )
+        mark = " (calibrated)" if jitter == CALIBRATED["fall_jitter"] else ""
+        lines.append(f"| {jitter:g}{mark} | {cells[0]} | {cells[1]} | {np.mean(z < 0.2):.0%} | "
+                     f"{'yes' if two_groups(z) else 'no'} |")  # fmt: skip
+    return "\n".join(lines + [""])
 
 
 def reproduce(figures: list[str], seeds: int, cycles: int, out: Path) -> Path:
@@ -247,6 +369,8 @@ def reproduce(figures: list[str], seeds: int, cycles: int, out: Path) -> Path:
         parts += [f"Large against medium: median T_all {g} against {m}.", ""]
     if "fig16" in figures:
         parts.append(fig16(seeds, cycles, images))
+    if "calibration" in figures:
+        parts.append(calibration(seeds, cycles))
     path = out / "reproduction.md"
     path.write_text("\n".join(parts))
     return path

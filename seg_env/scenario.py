@@ -113,7 +113,7 @@ class Dynamics:
     friction: float = 0.2  # probability that a collision brings the particle to rest
     max_speed: int = 8  # cells of fall; a cap on the speed a falling particle gains
     fall: str = "synchronous"  # the paper's update, or "rigid" (calibrated; see model.md)
-    fall_jitter: float = 0.05  # rigid fall only: probability of a random SW/SE step
+    fall_jitter: float = 0.03  # rigid fall only: probability of a random SW/SE step
     quiet_substeps: int = 3  # K: a cycle ends after K sub-steps in which nothing moved
     max_substeps: int = 2000  # cap on the sub-steps of one cycle
 

@@ -1,9 +1,4 @@
-"""The paper's claims that the calibrated model reproduces, over fixed seeds (bounded runs).
-
-The one claim it does not reproduce, the two groups of Fig 12 (some intruders staying at the
-bottom without wall friction), is reported by `seg-env reproduce` and in docs/model.md and is
-not tested here.
-"""
+"""The paper's claims, tested on the calibrated model over fixed seeds (bounded runs)."""
 
 import statistics
 import subprocess
@@ -12,7 +7,14 @@ import sys
 import numpy as np
 
 from seg_env import Simulation, metrics
-from seg_env.reproduce import calibrated, run_until
+from seg_env.reproduce import (
+    UNIFORM_AMPLITUDE,
+    calibrated,
+    fig12_heights,
+    run_until,
+    sooner,
+    two_groups,
+)
 
 
 def test_piles_pack_in_the_papers_order():
@@ -30,21 +32,38 @@ def test_piles_pack_in_the_papers_order():
     assert packing["pile_small"] > packing["pile_large"] + 0.1
 
 
-def test_segregation_is_faster_at_h4_than_at_h2_with_wall_friction():
-    def median_t_all(h):
+def test_segregation_is_sooner_at_h4_than_at_h2_with_wall_friction():
+    def t_all(h):
         sc = calibrated("fig14_medium").with_profile(amplitude=h)
-        times = [run_until(sc, s, 100, stop_at_t_all=True).t_all for s in range(4)]
-        return statistics.median(t if t is not None else np.inf for t in times)
+        return [run_until(sc, s, 200, stop_at_t_all=True).t_all for s in range(8)]
 
-    assert median_t_all(4) < median_t_all(2)
+    assert sooner(t_all(4), t_all(2), 200)
+
+
+def test_sooner_counts_censored_runs_as_later_than_the_cap():
+    assert sooner([10, None], [None, None], 50)
+    assert not sooner([None, None], [10, None], 50)
+    assert not sooner([10, 30], [10, 30], 50)  # the same distribution is not sooner
+    assert not sooner([5, None], [10, 20], 50)  # ahead early, behind at the cap
 
 
 def test_wall_friction_builds_a_central_heap_and_a_uniform_lift_does_not():
     wall = calibrated("fig14_medium")
-    flat = wall.with_profile(shape="uniform")
-    heap_wall = np.mean([run_until(wall, s, 60, stop_at_t_all=False).heap for s in (0, 1)])
-    heap_flat = np.mean([run_until(flat, s, 60, stop_at_t_all=False).heap for s in (0, 1)])
-    assert heap_wall > 3.0 and heap_wall > heap_flat + 2.0
+    flat = wall.with_profile(shape="uniform", amplitude=UNIFORM_AMPLITUDE)
+    heap_wall = np.mean([run_until(wall, s, 60, stop_at_t_all=False).heap for s in range(4)])
+    heap_flat = np.mean([run_until(flat, s, 60, stop_at_t_all=False).heap for s in range(4)])
+    assert heap_wall > 4.0
+    assert abs(heap_flat) < 1.5 and abs(heap_flat) < heap_wall / 3
+
+
+def test_a_poured_unshaken_bed_does_not_count_as_two_groups():
+    heights = [fig12_heights(s, (0,))[0][0] for s in range(2)]
+    assert not two_groups(np.concatenate(heights))
+
+
+def test_fig12_intruders_split_into_a_risen_group_and_one_left_at_the_bottom():
+    heights = [fig12_heights(s, (200,))[0][200] for s in range(8)]
+    assert two_groups(np.concatenate(heights))
 
 
 def test_reproduce_command_writes_the_document(tmp_path):

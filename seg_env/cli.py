@@ -7,7 +7,7 @@ import sys
 from pathlib import Path
 
 from seg_env import __version__
-from seg_env.scenario import Scenario, available_scenarios, load_scenario
+from seg_env.scenario import FrictionProfile, Scenario, available_scenarios, load_scenario
 
 DEFAULT_SCENARIO = "fig14_medium"
 
@@ -25,7 +25,7 @@ def scenario_with_options(args: argparse.Namespace) -> Scenario:
     if args.profile == "uniform":
         changes["shape"] = "uniform"
     elif args.profile == "wall" and scenario.container.profile.shape == "uniform":
-        changes["shape"] = "parabolic"
+        changes["shape"] = FrictionProfile.shape
     if args.h is not None:
         changes["amplitude"] = args.h
     return scenario.with_profile(**changes) if changes else scenario

@@ -16,11 +16,11 @@ import numpy as np
 
 from seg_env import metrics, render
 from seg_env.engine import Simulation
-from seg_env.scenario import Scenario, load_scenario
+from seg_env.scenario import Dynamics, Scenario, load_scenario
 
 FIGURES = ("fig11", "fig12", "fig14", "fig15", "fig16", "calibration")
-#: The calibrated dynamics (docs/model.md, "Calibration"): every run here uses them.
-CALIBRATED = {"fall": "rigid", "fall_jitter": 0.03}
+#: The calibrated dynamics (docs/model.md, "Calibration"), the defaults: every run here uses them.
+CALIBRATED = {"fall": Dynamics.fall, "fall_jitter": Dynamics.fall_jitter}
 #: The paper's uniform lift (Fig 12): an even amplitude, so a true translation on this lattice.
 UNIFORM_AMPLITUDE = 4
 

@@ -20,7 +20,7 @@ from seg_env.lattice import disk_axial, disk_row_widths
 
 #: Built-in species: name -> (species id, r2). Further species get ids 4, 5, ... in order.
 BUILTIN_SPECIES = {"small": (1, 0), "medium": (2, 7), "large": (3, 13)}
-PROFILE_SHAPES = ("uniform", "parabolic", "linear", "cosine")
+PROFILE_SHAPES = ("uniform", "wall_layer", "parabolic", "linear", "cosine")
 INITIAL_METHODS = ("pour", "layered", "explicit")
 FALL_MODES = ("synchronous", "rigid")
 
@@ -43,12 +43,15 @@ class FrictionProfile:
     """Lift across the container width (paper Fig 13): largest at the centre.
 
     ``amplitude`` is the centre lift h in rows; ``edge_ratio`` the lift at the walls as a
-    fraction of h; ``shape`` how it falls from centre to wall (``uniform`` ignores edge_ratio).
+    fraction of h; ``shape`` how it falls from centre to wall: ``wall_layer`` lifts the
+    ``wall_layer`` columns next to each wall by ``edge_ratio`` × h and the rest by h; the
+    others fall smoothly across the whole half-width (``uniform`` ignores edge_ratio).
     """
 
-    shape: str = "parabolic"
+    shape: str = "wall_layer"
     amplitude: int = 3  # rows, the centre lift h
     edge_ratio: float = 0.34  # lift at the walls / lift at the centre
+    wall_layer: int = 4  # columns next to each wall that friction holds back (wall_layer only)
 
     def attenuation(self, width: int) -> np.ndarray:
         """Factor in [edge_ratio, 1] per inner column, shape ``(width,)`` float64."""
@@ -56,6 +59,10 @@ class FrictionProfile:
         u = np.abs(u)
         if self.shape == "uniform":
             return np.ones(width)
+        if self.shape == "wall_layer":
+            column = np.arange(width)
+            fall = ((column < self.wall_layer) | (column >= width - self.wall_layer)) * 1.0
+            return 1.0 - (1.0 - self.edge_ratio) * fall
         if self.shape == "parabolic":
             fall = u**2
         elif self.shape == "linear":
@@ -112,8 +119,8 @@ class Dynamics:
     restitution: float = 0.5  # rebound speed / impact speed (times the mass factor)
     friction: float = 0.2  # probability that a collision brings the particle to rest
     max_speed: int = 8  # cells of fall; a cap on the speed a falling particle gains
-    fall: str = "synchronous"  # the paper's update, or "rigid" (calibrated; see model.md)
-    fall_jitter: float = 0.03  # rigid fall only: probability of a random SW/SE step
+    fall: str = "rigid"  # calibrated (docs/model.md); "synchronous" is the paper's own update
+    fall_jitter: float = 0.01  # rigid fall only: probability of a random SW/SE step
     quiet_substeps: int = 3  # K: a cycle ends after K sub-steps in which nothing moved
     max_substeps: int = 2000  # cap on the sub-steps of one cycle
 
@@ -195,6 +202,7 @@ def _check_profile(profile: FrictionProfile, headroom: int, source: str) -> None
             f"a lift of at most the headroom, {headroom} rows",
         )
     _float(source, "container.profile.edge_ratio", profile.edge_ratio, 0.0, 1.0)
+    _int(source, "container.profile.wall_layer", profile.wall_layer, minimum=1)
 
 
 def _container(source: str, raw: Any) -> Container:
@@ -205,6 +213,9 @@ def _container(source: str, raw: Any) -> Container:
     pdata = _mapping(source, "container.profile", data.get("profile"), _fields(FrictionProfile))
     profile = FrictionProfile(**pdata)
     _check_profile(profile, headroom, source)
+    if profile.shape == "wall_layer" and 2 * profile.wall_layer > width:
+        raise _fail(source, "container.profile.wall_layer", profile.wall_layer,
+                    f"at most half the width, {width // 2} columns")  # fmt: skip
     return Container(width=width, height=height, headroom=headroom, profile=profile)
 
 

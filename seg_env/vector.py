@@ -28,7 +28,7 @@ from seg_env.engine.measures import BedMeasures, measure_bed
 from seg_env.engine.state import STATE_FIELDS, fall_mode
 from seg_env.env import VibratoryBedEnv
 
-WORK_FIELDS = ("stamp", "active", "move", "awake", "order", "moved")
+WORK_FIELDS = ("stamp", "active", "move", "awake", "order", "flags")
 
 
 class VibratoryBedVectorEnv(VectorEnv):
@@ -175,7 +175,7 @@ class VibratoryBedVectorEnv(VectorEnv):
                   s["speed"], s["rng"], t.cells, t.ncells, t.lead, t.nlead, t.trail, t.ntrail,
                   t.extent, t.mass, dyn.restitution, dyn.friction, dyn.max_speed,
                   fall_mode(dyn), dyn.fall_jitter, dyn.quiet_substeps, dyn.max_substeps, lift,
-                  w["active"], w["move"], w["awake"], w["order"], w["moved"], mask,
+                  w["active"], w["move"], w["awake"], w["order"], w["flags"], mask,
                   self._stats)  # fmt: skip
         self._measure_all()
         energy = -first.energy_cost * mean_lift / first.max_lift

@@ -36,6 +36,15 @@ def test_fig14_is_the_papers_setup():
     assert np.array_equal(lift, lift[::-1])
 
 
+def test_wall_layer_profile_holds_back_only_the_columns_by_the_walls():
+    sc = load_scenario("fig14_medium")
+    assert sc.container.profile.shape == "wall_layer"
+    assert sc.lift_profile().tolist() == [1] * 4 + [3] * 47 + [1] * 4
+    assert sc.lift_profile(5).tolist() == [2] * 4 + [5] * 47 + [2] * 4
+    narrow = sc.with_profile(wall_layer=1, edge_ratio=0.0)
+    assert narrow.lift_profile().tolist() == [0] + [3] * 53 + [0]
+
+
 def test_fig12_has_uniform_lift_4():
     sc = load_scenario("fig12_no_friction")
     assert set(sc.lift_profile().tolist()) == {4}
@@ -80,6 +89,11 @@ def _error(data, tmp_path):
         (lambda d: d["particles"][0].update(count=600), "particles"),
         (lambda d: d["container"]["profile"].update(amplitude=7), "container.profile.amplitude"),
         (lambda d: d["container"]["profile"].update(shape="bell"), "container.profile.shape"),
+        (lambda d: d["container"]["profile"].update(wall_layer=0), "container.profile.wall_layer"),
+        (
+            lambda d: d["container"]["profile"].update(shape="wall_layer", wall_layer=12),
+            "container.profile.wall_layer",
+        ),
         (lambda d: d["initial"].update(method="stack"), "initial.method"),
         (lambda d: d["dynamics"].update(friction=1.5), "dynamics.friction"),
         (lambda d: d["dynamics"].update(gravity=2), "dynamics.gravity"),

@@ -6,7 +6,7 @@ container:
   width: 55
   height: 60
   headroom: 10
-  profile: {shape: parabolic, amplitude: 3, edge_ratio: 0.34}
+  profile: {shape: wall_layer, amplitude: 3, edge_ratio: 0.34, wall_layer: 4}
 particles:
   - {species: small, count: 800}
   - {species: medium, count: 16}

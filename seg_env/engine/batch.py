@@ -17,7 +17,7 @@ from seg_env.engine.measures import measure_bed
 def tap_batch(owner, stamp, counters, centre, kind, vdir, speed, rng, cells, ncells, lead,
               nlead, trail, ntrail, extent, mass, restitution, friction, max_speed, fall_mode,
               fall_jitter, quiet_substeps, max_substeps, lift, active, move, awake, order,
-              moved, mask, out):  # fmt: skip
+              flags, mask, out):  # fmt: skip
     """One tapping cycle of every lattice ``i`` with ``mask[i]``, in parallel; ``out[i]`` gets
     ``(substeps, moves, at_rest, lifted, rows_lost)``."""
     for i in prange(owner.shape[0]):
@@ -26,7 +26,7 @@ def tap_batch(owner, stamp, counters, centre, kind, vdir, speed, rng, cells, nce
                 owner[i], stamp[i], counters[i], centre[i], kind[i], vdir[i], speed[i], rng[i],
                 cells, ncells, lead, nlead, trail, ntrail, extent, mass, restitution, friction,
                 max_speed, fall_mode, fall_jitter, quiet_substeps, max_substeps, lift[i],
-                active[i], move[i], awake[i], order[i], moved[i],
+                active[i], move[i], awake[i], order[i], flags[i],
             )  # fmt: skip
             out[i, 0] = n
             out[i, 1] = moves

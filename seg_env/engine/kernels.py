@@ -195,6 +195,49 @@ def wake_above(owner, awake, r, c):
 
 
 @njit(cache=True, inline="always")
+def shuffled_candidates(owner, centre, kind, vdir, speed, rng, ncells, lead, nlead, awake, active,
+                        start_falling):  # fmt: skip
+    """Gather into ``active`` the awake particles (in id order) that move or have lost their
+    support, clear the flag of the resting supported ones, shuffle; returns how many.
+    ``start_falling``: turn an unsupported resting particle to FALL (speed 0) here."""
+    n_awake = 0
+    for p in range(centre.shape[0]):  # branch-free gather of the awake ids, in id order
+        active[n_awake] = p
+        n_awake += awake[p]
+    n = 0
+    for i in range(n_awake):
+        p = active[i]
+        r = centre[p, 0]
+        if r < 0:
+            awake[p] = 0
+            continue
+        if vdir[p] == REST:
+            c = centre[p, 1]
+            par = r & 1
+            t = kind[p]
+            if ncells[t] == 1:  # single cell: its SW and SE neighbours, side by side
+                supported = owner[r - 1, c - 1 + par] != VOID and owner[r - 1, c + par] != VOID
+            else:
+                supported = not edge_vacant(owner, r, c, par, t, SW, lead, nlead) and not (
+                    edge_vacant(owner, r, c, par, t, SE, lead, nlead)
+                )
+            if supported:
+                awake[p] = 0
+                continue
+            if start_falling:
+                vdir[p] = FALL
+                speed[p] = 0
+        active[n] = p
+        n += 1
+    for i in range(n - 1, 0, -1):
+        j = rand_below(rng, i + 1)
+        tmp = active[i]
+        active[i] = active[j]
+        active[j] = tmp
+    return n
+
+
+@njit(cache=True, inline="always")
 def substep(owner, stamp, now, centre, kind, vdir, speed, rng, cells, ncells, lead, nlead,
             trail, ntrail, mass, restitution, friction, max_speed, active, move,
             awake):  # fmt: skip
@@ -215,39 +258,8 @@ def substep(owner, stamp, now, centre, kind, vdir, speed, rng, cells, ncells, le
     4. All won moves are applied; speeds follow gravity (up and sideways lose one per step,
        down gains one up to ``max_speed``; an upward or sideways particle turns to FALL at 0).
     """
-    n_awake = 0
-    for p in range(centre.shape[0]):  # branch-free gather of the awake ids, in id order
-        active[n_awake] = p
-        n_awake += awake[p]
-    n_active = 0
-    for i in range(n_awake):
-        p = active[i]
-        r = centre[p, 0]
-        if r < 0:
-            awake[p] = 0
-            continue
-        if vdir[p] == REST:
-            c = centre[p, 1]
-            par = r & 1
-            t = kind[p]
-            if ncells[t] == 1:  # single cell: its SW and SE neighbours, side by side
-                supported = owner[r - 1, c - 1 + par] != VOID and owner[r - 1, c + par] != VOID
-            else:
-                supported = not edge_vacant(owner, r, c, par, t, SW, lead, nlead) and not (
-                    edge_vacant(owner, r, c, par, t, SE, lead, nlead)
-                )
-            if supported:
-                awake[p] = 0
-                continue
-            vdir[p] = FALL
-            speed[p] = 0
-        active[n_active] = p
-        n_active += 1
-    for i in range(n_active - 1, 0, -1):
-        j = rand_below(rng, i + 1)
-        tmp = active[i]
-        active[i] = active[j]
-        active[j] = tmp
+    n_active = shuffled_candidates(owner, centre, kind, vdir, speed, rng, ncells, lead, nlead,
+                                   awake, active, True)  # fmt: skip
     for i in range(n_active):
         p = active[i]
         move[i] = -1
@@ -363,130 +375,189 @@ def move_now(p, step, owner, centre, kind, vdir, speed, ncells, lead, nlead, tra
     vdir[p], speed[p] = after_step(vdir[p], speed[p], max_speed)
 
 
+MOVED, PENDING, VISITED, MARKED = 1, 2, 4, 8  # bits of ``flags`` in the rigid sub-step
+
+
 @njit(cache=True)
 def substep_rigid(owner, now, centre, kind, vdir, speed, rng, ncells, lead, nlead, trail,
-                  ntrail, extent, mass, restitution, friction, max_speed, fall_jitter, order,
-                  moved):  # fmt: skip
+                  ntrail, extent, mass, restitution, friction, max_speed, fall_jitter, active,
+                  link, awake, flags, heads, tails, woken):  # fmt: skip
     """The ``rigid`` fall (``dynamics.fall``), a documented departure: particles move one at a
-    time, lowest first, into cells free at that moment, and passes repeat until none can move,
-    so a particle follows the ones below and beside it in the same sub-step and a lifted bed
-    falls back as a block. Straight down is SW on even sub-steps and SE on odd ones, the same
-    for every particle (so the block keeps its shape), except that with probability
-    ``fall_jitter`` a falling particle picks SW or SE at random. Collisions are resolved
-    after the passes, for the particles that could not move. Returns ``(n_active, n_moved)``.
+    time, lowest first, into cells free at that moment, so a particle follows the ones below
+    and beside it in the same sub-step and a lifted bed falls back as a block. Straight down is
+    SW on even sub-steps and SE on odd ones, the same for every particle (so the block keeps
+    its shape), except that with probability ``fall_jitter`` a falling particle picks SW or SE
+    at random. Returns ``(n_active, n_moved)``.
+
+    1. Candidates (:func:`shuffled_candidates`): the awake particles that move or have lost
+       their support, shuffled. None: the bed is at rest and nothing is drawn.
+    2. They are queued by lowest row, in the shuffled order.
+    3. Rows are taken lowest first, each queue first in, first out. A particle moves at most
+       once per sub-step. When it moves, the particles on the neighbours of the cells it left
+       (not moved, not queued) are queued in id order: at or above the current row in this
+       pass, below it in the next one. Passes repeat while a queue is left.
+    4. Collisions, in the order the particles were first taken, for those that did not move.
+
+    ``link``, ``flags``, ``heads``/``tails`` ((2, H), all -1 between sub-steps) and
+    ``woken`` are scratch; ``awake`` is left marking every particle that moved or collided.
+    The queues are linked lists (``heads``, ``tails`` per pass and row, ``link`` per particle),
+    written out here rather than in helpers: a helper handed arrays pays numba's reference
+    counting on every call, which was a third of the run time.
     """
-    n = 0
-    anything = False  # a bed at rest (every particle at rest and supported) draws nothing
-    for p in range(centre.shape[0]):
-        r = centre[p, 0]
-        if r >= 0:
-            order[n] = p
-            n += 1
-            if not anything:
-                if vdir[p] != REST:
-                    anything = True
-                else:
-                    c = centre[p, 1]
-                    if ncells[kind[p]] == 1:
-                        par = r & 1
-                        anything = owner[r - 1, c - 1 + par] == VOID or (
-                            owner[r - 1, c + par] == VOID
-                        )
-                    else:
-                        anything = edge_vacant(owner, r, c, r & 1, kind[p], SW, lead, nlead) or (
-                            edge_vacant(owner, r, c, r & 1, kind[p], SE, lead, nlead)
-                        )
-    if not anything:
+    n_cand = shuffled_candidates(owner, centre, kind, vdir, speed, rng, ncells, lead, nlead,
+                                 awake, active, False)  # fmt: skip
+    if n_cand == 0:
         return 0, 0
-    for i in range(n - 1, 0, -1):  # random order among particles with the same lowest row
-        j = rand_below(rng, i + 1)
-        tmp = order[i]
-        order[i] = order[j]
-        order[j] = tmp
-    height = owner.shape[0]
-    counts = np.zeros(height + 1, np.int64)
-    for i in range(n):
-        p = order[i]
-        counts[centre[p, 0] + extent[kind[p], centre[p, 0] & 1, 0] + 1] += 1
-    for row in range(1, height + 1):
-        counts[row] += counts[row - 1]
-    sorted_ids = np.empty(n, np.int32)
-    for i in range(n):
-        p = order[i]
-        row = centre[p, 0] + extent[kind[p], centre[p, 0] & 1, 0]
-        sorted_ids[counts[row]] = p
-        counts[row] += 1
-    moved[:] = False
+    which = 0
+    for i in range(n_cand):
+        p = active[i]
+        low = centre[p, 0] + extent[kind[p], centre[p, 0] & 1, 0]
+        link[p] = -1
+        flags[p] |= PENDING
+        if heads[which, low] < 0:
+            heads[which, low] = p
+        else:
+            link[tails[which, low]] = p
+        tails[which, low] = p
+    n_visited = 0  # the visiting order overwrites active: every candidate is queued already
     n_moved = 0
-    progress = True
-    while progress:
-        progress = False
-        for i in range(n):
-            p = sorted_ids[i]
-            if moved[p]:
-                continue
-            r = centre[p, 0]
-            c = centre[p, 1]
-            par = r & 1
-            t = kind[p]
-            d = vdir[p]
-            single = ncells[t] == 1
-            if single:
-                free_sw = owner[r - 1, c - 1 + par] == VOID
-                free_se = owner[r - 1, c + par] == VOID
-            else:
-                free_sw = edge_vacant(owner, r, c, par, t, SW, lead, nlead)
-                free_se = edge_vacant(owner, r, c, par, t, SE, lead, nlead)
-            if d == REST:
-                if not free_sw and not free_se:
-                    continue
-                vdir[p] = FALL
-                speed[p] = 0
-                d = FALL
-            if d == FALL:
-                if free_sw and free_se:
-                    if fall_jitter > 0.0 and (fall_jitter >= 1.0 or rand_unit(rng) < fall_jitter):
-                        step = SW if rand_below(rng, 2) == 0 else SE
+    height = owner.shape[0]
+    while True:
+        later = 0
+        for row in range(height):
+            while heads[which, row] >= 0:
+                p = heads[which, row]
+                heads[which, row] = link[p]
+                if link[p] < 0:
+                    tails[which, row] = -1
+                flags[p] &= ~PENDING
+                if (flags[p] & VISITED) == 0:
+                    flags[p] |= VISITED
+                    active[n_visited] = p
+                    n_visited += 1
+                r = centre[p, 0]
+                c = centre[p, 1]
+                par = r & 1
+                t = kind[p]
+                d = vdir[p]
+                single = ncells[t] == 1
+                if single:
+                    free_sw = owner[r - 1, c - 1 + par] == VOID
+                    free_se = owner[r - 1, c + par] == VOID
+                else:
+                    free_sw = edge_vacant(owner, r, c, par, t, SW, lead, nlead)
+                    free_se = edge_vacant(owner, r, c, par, t, SE, lead, nlead)
+                if d == REST:
+                    if not free_sw and not free_se:
+                        continue
+                    vdir[p] = FALL
+                    speed[p] = 0
+                    d = FALL
+                if d == FALL:
+                    if free_sw and free_se:
+                        if fall_jitter > 0.0 and (
+                            fall_jitter >= 1.0 or rand_unit(rng) < fall_jitter
+                        ):
+                            step = SW if rand_below(rng, 2) == 0 else SE
+                        else:
+                            step = SW if now % 2 == 0 else SE
+                    elif free_sw:
+                        step = SW
+                    elif free_se:
+                        step = SE
                     else:
-                        step = SW if now % 2 == 0 else SE
-                elif free_sw:
-                    step = SW
-                elif free_se:
-                    step = SE
+                        continue
+                elif single:
+                    nr, nc = neighbour(r, c, d)
+                    if owner[nr, nc] != VOID:
+                        continue
+                    step = d
+                elif edge_vacant(owner, r, c, par, t, d, lead, nlead):
+                    step = d
                 else:
                     continue
-            elif single:
-                nr, nc = neighbour(r, c, d)
-                if owner[nr, nc] != VOID:
-                    continue
-                step = d
-            elif edge_vacant(owner, r, c, par, t, d, lead, nlead):
-                step = d
-            else:
-                continue
-            if single:
-                nr, nc = neighbour(r, c, step)
-                owner[r, c] = VOID
-                owner[nr, nc] = p
-                centre[p, 0] = nr
-                centre[p, 1] = nc
-                vdir[p], speed[p] = after_step(d, speed[p], max_speed)
-            else:
-                move_now(p, step, owner, centre, kind, vdir, speed, ncells, lead, nlead, trail,
-                         ntrail, max_speed)  # fmt: skip
-            moved[p] = True
-            n_moved += 1
-            progress = True
+                if single:
+                    nr, nc = neighbour(r, c, step)
+                    owner[r, c] = VOID
+                    owner[nr, nc] = p
+                    centre[p, 0] = nr
+                    centre[p, 1] = nc
+                    vdir[p], speed[p] = after_step(d, speed[p], max_speed)
+                else:
+                    move_now(p, step, owner, centre, kind, vdir, speed, ncells, lead, nlead,
+                             trail, ntrail, max_speed)  # fmt: skip
+                flags[p] |= MOVED
+                n_moved += 1
+                # queue, in id order, the particles beside the cells just left (not moved, not
+                # queued): their support or their way may be free now; at or above this row in
+                # this pass, below it in the next
+                k = 0
+                for j in range(1 if single else ntrail[t, par, step]):
+                    vr = r if single else r + trail[t, par, step, j, 0]
+                    vc = c if single else c + trail[t, par, step, j, 1]
+                    for e in range(6):
+                        er, ec = neighbour(vr, vc, e)
+                        o = owner[er, ec]
+                        if o >= 0 and o != p and (flags[o] & (MOVED | PENDING | MARKED)) == 0:
+                            flags[o] |= MARKED
+                            woken[k] = o
+                            k += 1
+                for i in range(1, k):  # insertion sort: few ids
+                    v = woken[i]
+                    j = i - 1
+                    while j >= 0 and woken[j] > v:
+                        woken[j + 1] = woken[j]
+                        j -= 1
+                    woken[j + 1] = v
+                for i in range(k):
+                    o = woken[i]
+                    low = centre[o, 0] + extent[kind[o], centre[o, 0] & 1, 0]
+                    q = which if low >= row else 1 - which
+                    later += q != which
+                    link[o] = -1
+                    flags[o] = (flags[o] & ~MARKED) | PENDING
+                    if heads[q, low] < 0:
+                        heads[q, low] = o
+                    else:
+                        link[tails[q, low]] = o
+                    tails[q, low] = o
+        if later == 0:
+            break
+        which = 1 - which
     n_active = n_moved
-    for i in range(n):
-        p = sorted_ids[i]
-        if moved[p] or vdir[p] == REST:
+    for i in range(n_visited):
+        p = active[i]
+        moved = (flags[p] & MOVED) != 0
+        flags[p] = 0
+        if moved:
+            awake[p] = 1
+            continue
+        if vdir[p] == REST:
+            awake[p] = 0  # supported: nothing under it left after it was taken
             continue
         n_active += 1
-        if vdir[p] == FALL and speed[p] == 0:
+        awake[p] = 1
+        d = vdir[p]
+        t = kind[p]
+        if d == FALL and speed[p] == 0:
             vdir[p] = REST
+        elif ncells[t] == 1:  # blocked (else it would have been queued again): its blockers
+            r = centre[p, 0]
+            c = centre[p, 1]
+            if d == FALL:
+                o1 = owner[r - 1, c - 1 + (r & 1)]
+                o2 = owner[r - 1, c + (r & 1)]
+            else:
+                nr, nc = neighbour(r, c, d)
+                o1 = owner[nr, nc]
+                o2 = VOID
+            m1 = mass[kind[o1]] if o1 >= 0 else 0.0
+            m2 = mass[kind[o2]] if o2 >= 0 else 0.0
+            vdir[p], speed[p] = rebound_single(speed[p], mass[t], max(m1, m2),
+                                               o1 == WALL or o2 == WALL, d, restitution,
+                                               friction, rng)  # fmt: skip
         else:
-            collide(p, vdir[p], owner, centre, kind, vdir, speed, rng, lead, nlead, ncells, mass,
+            collide(p, d, owner, centre, kind, vdir, speed, rng, lead, nlead, ncells, mass,
                     restitution, friction)  # fmt: skip
     return n_active, n_moved
 
@@ -494,7 +565,7 @@ def substep_rigid(owner, now, centre, kind, vdir, speed, rng, ncells, lead, nlea
 @njit(cache=True)
 def settle(owner, stamp, counters, centre, kind, vdir, speed, rng, cells, ncells, lead, nlead,
            trail, ntrail, extent, mass, restitution, friction, max_speed, fall_mode, fall_jitter,
-           quiet_substeps, max_substeps, active, move, awake, moved):  # fmt: skip
+           quiet_substeps, max_substeps, active, move, awake, flags):  # fmt: skip
     """Sub-steps until no particle is active (at rest: absorbing), ``quiet_substeps`` sub-steps
     in a row move nothing, or ``max_substeps`` is reached; returns
     ``(substeps, moves, at_rest)``."""
@@ -503,13 +574,17 @@ def settle(owner, stamp, counters, centre, kind, vdir, speed, rng, cells, ncells
     n = 0
     at_rest = False
     awake[:] = 1  # the lift (or a new state) may have changed any support
+    heads = np.full((2, owner.shape[0]), -1, np.int32)  # rigid fall: queues by lowest row
+    tails = np.full((2, owner.shape[0]), -1, np.int32)
+    woken = np.empty(6 * trail.shape[3], np.int32)
     while n < max_substeps:
         counters[1] += 1
         if fall_mode == FALL_RIGID:
             n_active, n_moved = substep_rigid(owner, counters[1], centre, kind, vdir, speed, rng,
                                               ncells, lead, nlead, trail, ntrail, extent, mass,
                                               restitution, friction, max_speed, fall_jitter,
-                                              active, moved)  # fmt: skip
+                                              active, move, awake, flags, heads, tails,
+                                              woken)  # fmt: skip
         else:
             n_active, n_moved = substep(owner, stamp, counters[1], centre, kind, vdir, speed,
                                         rng, cells, ncells, lead, nlead, trail, ntrail, mass,
@@ -603,7 +678,7 @@ def lift_bed(owner, centre, kind, vdir, speed, cells, ncells, extent, lift, shif
 def pour(owner, stamp, counters, centre, kind, vdir, speed, rng, cells, ncells, lead, nlead,
          trail, ntrail, extent, mass, restitution, friction, max_speed, fall_mode, fall_jitter,
          queue, rate, top_row, inner_width, max_substeps, active, move, awake,
-         moved):  # fmt: skip
+         flags):  # fmt: skip
     """Drop the particles of ``queue`` (ids, in order) from the top until all rest.
 
     Each sub-step up to ``rate`` particles are placed, in queue order, with their top cell on
@@ -614,6 +689,9 @@ def pour(owner, stamp, counters, centre, kind, vdir, speed, rng, cells, ncells, 
     placed = 0
     n = 0
     awake[:] = 1
+    heads = np.full((2, owner.shape[0]), -1, np.int32)
+    tails = np.full((2, owner.shape[0]), -1, np.int32)
+    woken = np.empty(6 * trail.shape[3], np.int32)
     while n < max_substeps:
         for _ in range(rate):
             if placed >= queue.shape[0]:
@@ -645,7 +723,7 @@ def pour(owner, stamp, counters, centre, kind, vdir, speed, rng, cells, ncells, 
             n_active, _ = substep_rigid(owner, counters[1], centre, kind, vdir, speed, rng,
                                         ncells, lead, nlead, trail, ntrail, extent, mass,
                                         restitution, friction, max_speed, fall_jitter, active,
-                                        moved)  # fmt: skip
+                                        move, awake, flags, heads, tails, woken)  # fmt: skip
         else:
             n_active, _ = substep(owner, stamp, counters[1], centre, kind, vdir, speed, rng,
                                   cells, ncells, lead, nlead, trail, ntrail, mass, restitution,
@@ -661,7 +739,7 @@ def pour(owner, stamp, counters, centre, kind, vdir, speed, rng, cells, ncells, 
 def tap_cycle(owner, stamp, counters, centre, kind, vdir, speed, rng, cells, ncells, lead, nlead,
               trail, ntrail, extent, mass, restitution, friction, max_speed, fall_mode,
               fall_jitter, quiet_substeps, max_substeps, lift, active, move, awake, order,
-              moved):  # fmt: skip
+              flags):  # fmt: skip
     """One tapping cycle: :func:`lift_bed` (half-cell shift East on even cycles, West on odd
     ones), then :func:`settle`; counts the cycle. Returns
     ``(substeps, moves, at_rest, lifted, rows_lost)``."""
@@ -671,6 +749,6 @@ def tap_cycle(owner, stamp, counters, centre, kind, vdir, speed, rng, cells, nce
     n, moves, at_rest = settle(owner, stamp, counters, centre, kind, vdir, speed, rng, cells,
                                ncells, lead, nlead, trail, ntrail, extent, mass, restitution,
                                friction, max_speed, fall_mode, fall_jitter, quiet_substeps,
-                               max_substeps, active, move, awake, moved)  # fmt: skip
+                               max_substeps, active, move, awake, flags)  # fmt: skip
     counters[0] += 1
     return n, moves, at_rest, lifted, rows_lost

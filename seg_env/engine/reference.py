@@ -6,6 +6,8 @@ directly (no lookup tables), and draws from the same SplitMix64 stream in the sa
 
 from __future__ import annotations
 
+import heapq
+import itertools
 import math
 
 import numpy as np
@@ -141,54 +143,68 @@ class ReferenceLattice:
         return len(active), len(moves)
 
     def substep_rigid(self, fall_jitter: float) -> tuple[int, int]:
-        """The ``rigid`` fall: one at a time, lowest first, passes until nothing can move."""
+        """The ``rigid`` fall: one at a time, lowest first, from a queue keyed by (pass, lowest
+        row, order of queueing); a move queues the particles beside the cells it left."""
         self.counters[1] += 1
         now = self.counters[1]
-        order = [p for p in range(len(self.centre)) if self.centre[p][0] >= 0]
-        if all(self.vdir[p] == REST and not self.free(p, SW) and not self.free(p, SE)
-               for p in order):  # fmt: skip
+        candidates = [p for p in range(len(self.centre)) if self.centre[p][0] >= 0 and (
+            self.vdir[p] != REST or self.free(p, SW) or self.free(p, SE))]  # fmt: skip
+        if not candidates:
             self.counters[2] += 1
             return 0, 0
-        for i in range(len(order) - 1, 0, -1):
+        for i in range(len(candidates) - 1, 0, -1):
             j = self.stream.rand_below(i + 1)
-            order[i], order[j] = order[j], order[i]
-        lowest = {p: min(r for r, _ in self.cells_at(p, self.centre[p])) for p in order}
-        order.sort(key=lambda q: lowest[q])  # stable: the shuffle breaks ties
+            candidates[i], candidates[j] = candidates[j], candidates[i]
+        queue: list[tuple[int, int, int, int]] = []
+        queued: set[int] = set()
+        arrival = itertools.count()
+
+        def push(q: int, pass_: int) -> None:
+            heapq.heappush(queue, (pass_, self.lowest(q), next(arrival), q))
+            queued.add(q)
+
+        for p in candidates:
+            push(p, 0)
         moved: set[int] = set()
-        progress = True
-        while progress:
-            progress = False
-            for p in order:
-                if p in moved:
+        visited: list[int] = []
+        while queue:
+            pass_, row, _, p = heapq.heappop(queue)
+            queued.discard(p)
+            if p not in visited:
+                visited.append(p)
+            sw, se = self.free(p, SW), self.free(p, SE)
+            if self.vdir[p] == REST:
+                if not sw and not se:
                     continue
-                sw, se = self.free(p, SW), self.free(p, SE)
-                if self.vdir[p] == REST:
-                    if not sw and not se:
-                        continue
-                    self.vdir[p], self.speed[p] = FALL, 0
-                d = self.vdir[p]
-                if d == FALL:
-                    if sw and se:
-                        jitter = fall_jitter > 0 and (
-                            fall_jitter >= 1 or self.stream.rand_unit() < fall_jitter
-                        )
-                        if jitter:
-                            step = SW if self.stream.rand_below(2) == 0 else SE
-                        else:
-                            step = SW if now % 2 == 0 else SE
-                    elif sw or se:
-                        step = SW if sw else SE
+                self.vdir[p], self.speed[p] = FALL, 0
+            d = self.vdir[p]
+            if d == FALL:
+                if sw and se:
+                    jitter = fall_jitter > 0 and (
+                        fall_jitter >= 1 or self.stream.rand_unit() < fall_jitter
+                    )
+                    if jitter:
+                        step = SW if self.stream.rand_below(2) == 0 else SE
                     else:
-                        continue
-                elif self.free(p, d):
-                    step = d
+                        step = SW if now % 2 == 0 else SE
+                elif sw or se:
+                    step = SW if sw else SE
                 else:
                     continue
-                self._apply(p, step)
-                moved.add(p)
-                progress = True
+            elif self.free(p, d):
+                step = d
+            else:
+                continue
+            left = self.cells_at(p, self.centre[p])
+            self._apply(p, step)
+            moved.add(p)
+            left -= self.cells_at(p, self.centre[p])
+            touching = {self.blocked_by(self.stepped(cell, e)) for cell in left for e in range(6)}
+            for q in sorted(o for o in touching if o >= 0 and o != p and o not in moved
+                            and o not in queued):  # fmt: skip
+                push(q, pass_ if self.lowest(q) >= row else pass_ + 1)
         active = len(moved)
-        for p in order:
+        for p in visited:
             if p in moved or self.vdir[p] == REST:
                 continue
             active += 1
@@ -198,6 +214,9 @@ class ReferenceLattice:
                 self.collide(p, self.vdir[p])
         self.counters[2] += 1
         return active, len(moved)
+
+    def lowest(self, p: int) -> int:
+        return min(r for r, _ in self.cells_at(p, self.centre[p]))
 
     def _apply(self, p: int, step: int) -> None:
         for c in self.cells_at(p, self.centre[p]):

@@ -87,7 +87,7 @@ class Workspace:
         self.move = np.zeros(n, np.int32)
         self.order = np.zeros(n, np.int32)
         self.awake = np.ones(n, np.uint8)
-        self.moved = np.zeros(n, np.bool_)
+        self.flags = np.zeros(n, np.uint8)  # rigid fall: per-particle bits, 0 between sub-steps
 
     def fresh_stamp(self) -> None:
         """Forget the claims of earlier sub-steps (after a state was set)."""
@@ -158,7 +158,7 @@ def settle(
         state.owner, work.stamp, state.counters, state.centre, state.kind, state.vdir,
         state.speed, state.rng, t.cells, t.ncells, t.lead, t.nlead, t.trail, t.ntrail, t.extent,
         t.mass, dyn.restitution, dyn.friction, dyn.max_speed, fall_mode(dyn), dyn.fall_jitter,
-        quiet_substeps, max_substeps, work.active, work.move, work.awake, work.moved,
+        quiet_substeps, max_substeps, work.active, work.move, work.awake, work.flags,
     )  # fmt: skip
     return int(n), int(moves), bool(at_rest)
 
@@ -173,7 +173,7 @@ def tap(
         state.speed, state.rng, t.cells, t.ncells, t.lead, t.nlead, t.trail, t.ntrail, t.extent,
         t.mass, dyn.restitution, dyn.friction, dyn.max_speed, fall_mode(dyn), dyn.fall_jitter,
         dyn.quiet_substeps, dyn.max_substeps, lift, work.active, work.move, work.awake,
-        work.order, work.moved,
+        work.order, work.flags,
     )  # fmt: skip
     return int(n), int(moves), bool(at_rest), int(lifted), int(lost)
 
@@ -192,7 +192,7 @@ def _pour(state: LatticeState, work: Workspace, scenario: Scenario, queue: np.nd
         state.speed, state.rng, t.cells, t.ncells, t.lead, t.nlead, t.trail, t.ntrail, t.extent,
         t.mass, dyn.restitution, dyn.friction, dyn.max_speed, fall_mode(dyn), dyn.fall_jitter,
         queue.astype(np.int32), init.pour_rate, top_row, scenario.container.width,
-        init.max_substeps, work.active, work.move, work.awake, work.moved,
+        init.max_substeps, work.active, work.move, work.awake, work.flags,
     )  # fmt: skip
     if placed < queue.shape[0]:
         raise ValueError(

@@ -87,10 +87,14 @@ def run_until(scenario: Scenario, seed: int, cycles: int, stop_at_t_all: bool) -
     return Run(seed, t_first, t_all, heap, sim.snapshot())
 
 
+def median_value(times: list[int | None]) -> float:
+    """The median with censored runs (None) counted as later than every reached one (inf)."""
+    return float(statistics.median(sorted(t if t is not None else np.inf for t in times)))
+
+
 def median_censored(times: list[int | None], cap: int) -> str:
-    """The median with censored runs counted as later than every reached one."""
-    values = sorted(t if t is not None else np.inf for t in times)
-    m = statistics.median(values)
+    """:func:`median_value` as text, "> cap" where it falls among the censored runs."""
+    m = median_value(times)
     return f"> {cap}" if not np.isfinite(m) else f"{m:g}"
 
 
@@ -249,15 +253,24 @@ def fig14_15(name: str, figure: str, seeds: int, cycles: int, images: Path) -> t
     heap_flat = ", ".join(
         f"{np.mean([r.heap for r in flat[a]]):.1f} with a uniform lift of {a}" for a in flat
     )
-    values = sorted(t if t is not None else np.inf for t in t_all)
-    near = 20 <= statistics.median(values) <= 80
-    verdict = "within" if near else "not within"
+    if figure == "fig14":
+        paper = (
+            "all four intruders are at the surface by about 40 cycles; a heap of small "
+            "particles forms in the centre; the risen intruders then move toward the walls"
+        )
+        near = 20 <= median_value(t_all) <= 80
+        verdict = f": {'within' if near else 'not within'} a factor of two of the paper's 40"
+    else:
+        paper = (
+            "the same as Fig 14 (a central heap, intruders moving to the walls), with a "
+            "shorter segregation time than Fig 14's; no number is given"
+        )
+        verdict = " (against Fig 14: below)"
     text = "\n".join([
-        f"## {figure.capitalize()}: `{name}` with wall friction (h = {h} at the centre)", "",
-        "Paper: all intruders are at the surface by about 40 cycles; a heap of small particles "
-        "forms in the centre; the risen intruders then move toward the walls.", "",
+        f"## Fig {figure[3:]}: `{name}` with wall friction (h = {h} at the centre)", "",
+        f"Paper: {paper}.", "",
         f"- T_first: {describe_times([r.t_first for r in runs], cycles)}",
-        f"- T_all: {describe_times(t_all, cycles)}: {verdict} a factor of two of the paper's 40",
+        f"- T_all: {describe_times(t_all, cycles)}{verdict}",
         f"- heap (`run_until`: growth of the middle third's mean surface over the outer "
         f"thirds', in rows, over columns topped by a small particle, from the initial bed to "
         f"the last quarter of {cycles} cycles; mean over seeds): {heap:.1f} with wall "
@@ -313,33 +326,57 @@ def fig16(seeds: int, cycles: int, images: Path) -> str:
                      f"censoring counted): {', '.join(steps)}.")  # fmt: skip
     ratio = [h for h in range(1, 6)
              if sooner(raw[("fig15_large", h)], raw[("fig14_medium", h)], cycles)]  # fmt: skip
-    lines += [f"- large sooner than medium at h = {', '.join(map(str, ratio)) or 'none'}.",
+    lower = [h for h in range(1, 6) if median_value(raw[("fig15_large", h)])
+             < median_value(raw[("fig14_medium", h)])]  # fmt: skip
+    lines += [f"- large sooner than medium (`sooner`, at every cycle) at h = "
+              f"{', '.join(map(str, ratio)) or 'none'}; large median T_all below medium's at "
+              f"h = {', '.join(map(str, lower)) or 'none'}.",
               "", "![fig16](images/fig16.png)", ""]  # fmt: skip
     return "\n".join(lines)
 
 
 def calibration(seeds: int, cycles: int) -> str:
-    """The calibration of ``dynamics.fall_jitter``: each value's Fig 12, 14 and 15 results."""
-    lines = ["## Calibration: `dynamics.fall_jitter`", "",
-             "The rigid fall with each value of `fall_jitter` (docs/model.md, Calibration): "
+    """The calibration of ``dynamics.fall`` and ``fall_jitter`` (each value's Fig 12, 14 and 15
+    results), and of the lift profile's shape (Fig 16's amplitudes for two shapes)."""
+    lines = ["## Calibration: `dynamics.fall`, `dynamics.fall_jitter`, the lift profile", "",
+             "The paper's synchronous update, and the rigid fall with each value of "
+             "`fall_jitter` (docs/model.md, Calibration): "
              f"median T_all of `fig14_medium` and `fig15_large` and Fig 12's split after "
              f"{cycles} cycles, seeds 0..{seeds - 1}.", "",
-             "| fall_jitter | fig14 T_all | fig15 T_all | fig12: lowest fifth "
+             "| fall, fall_jitter | fig14 T_all | fig15 T_all | fig12: lowest fifth "
              "| fig12: two groups |",
-             "| ---: | --- | --- | ---: | --- |"]  # fmt: skip
-    for jitter in JITTERS:
+             "| --- | --- | --- | ---: | --- |"]  # fmt: skip
+    variants = [("synchronous (the paper's update)", {"fall": "synchronous"})]
+    variants += [(f"{j:g}" + (" (calibrated)" if j == CALIBRATED["fall_jitter"] else ""),
+                  {"fall_jitter": j}) for j in JITTERS]  # fmt: skip
+    for label, dynamics in variants:
         cells = []
         for name in ("fig14_medium", "fig15_large"):
-            sc = calibrated(name, fall_jitter=jitter)
+            sc = calibrated(name, **dynamics)
             times = [run_until(sc, s, cycles, stop_at_t_all=True).t_all for s in range(seeds)]
             censored = sum(t is None for t in times)
             cells.append(f"{median_censored(times, cycles)} ({censored} censored)")
         z = np.concatenate(
-            [fig12_heights(s, (cycles,), fall_jitter=jitter)[0][cycles] for s in range(seeds)]
+            [fig12_heights(s, (cycles,), **dynamics)[0][cycles] for s in range(seeds)]
         )
-        mark = " (calibrated)" if jitter == CALIBRATED["fall_jitter"] else ""
-        lines.append(f"| {jitter:g}{mark} | {cells[0]} | {cells[1]} | {np.mean(z < 0.2):.0%} | "
+        lines.append(f"| {label} | {cells[0]} | {cells[1]} | {np.mean(z < 0.2):.0%} | "
                      f"{'yes' if two_groups(z) else 'no'} |")  # fmt: skip
+    lines += [
+        "",
+        "The lift profile: median T_all of `fig14_medium` at each amplitude with its "
+        "`wall_layer` profile and with the smooth `parabolic` one (same `edge_ratio`).",
+        "",
+        "| profile | h = 2 | h = 3 | h = 4 | h = 5 |",
+        "| --- | --- | --- | --- | --- |",
+    ]
+    for shape in ("wall_layer", "parabolic"):
+        cells = []
+        for h in range(2, 6):
+            sc = calibrated("fig14_medium").with_profile(shape=shape, amplitude=h)
+            times = [run_until(sc, s, cycles, stop_at_t_all=True).t_all for s in range(seeds)]
+            cells.append(f"{median_censored(times, cycles)} ({sum(t is None for t in times)} "
+                         "censored)")  # fmt: skip
+        lines.append(f"| `{shape}` | {' | '.join(cells)} |")
     return "\n".join(lines + [""])
 
 

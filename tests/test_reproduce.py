@@ -1,6 +1,5 @@
 """The paper's claims, tested on the calibrated model over fixed seeds (bounded runs)."""
 
-import statistics
 import subprocess
 import sys
 
@@ -11,6 +10,7 @@ from seg_env.reproduce import (
     UNIFORM_AMPLITUDE,
     calibrated,
     fig12_heights,
+    median_value,
     run_until,
     sooner,
     two_groups,
@@ -80,8 +80,7 @@ def test_reproduce_command_writes_the_document(tmp_path):
 
 def median_t_all(name: str, seeds: range, cap: int) -> float:
     sc = calibrated(name)
-    times = [run_until(sc, s, cap, stop_at_t_all=True).t_all for s in seeds]
-    return statistics.median(t if t is not None else np.inf for t in times)
+    return median_value([run_until(sc, s, cap, stop_at_t_all=True).t_all for s in seeds])
 
 
 def test_fig14_segregation_time_is_within_a_factor_of_two_of_the_papers_40_cycles():

@@ -3,14 +3,16 @@
 Prints, measured in this one run on one core: cycles/s of `Simulation.run_cycle` on
 `fig14_medium` with its wall-friction profile, sub-steps per cycle, ns per particle-sub-step,
 the same figures for a bare numba kernel that only reads every cell and its six neighbours for
-the same number of sub-steps, and the ratio of the two (rounds interleaved; medians). Then the
-cold start: a fresh process with an empty numba cache building `Simulation(...)` and running
+the same number of sub-steps, and the ratio of the two (rounds interleaved; medians); the
+same for the paper's synchronous update, for comparison (the default is the rigid fall). Then
+the cold start: a fresh process with an empty numba cache building `Simulation(...)` and running
 its first cycle.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
 import statistics
 import subprocess
@@ -21,7 +23,7 @@ import time
 import numpy as np
 from numba import njit
 
-from seg_env import Simulation
+from seg_env import Simulation, load_scenario
 
 TARGET_CYCLES_PER_S = 3000  # per core; the aim is 5000
 TARGET_RATIO = 3.0  # engine time / bare-kernel time; the aim is 1.5
@@ -49,8 +51,13 @@ def bare_neighbour_reads(owner: np.ndarray, substeps: int) -> int:
     return total
 
 
-def measure(cycles: int, rounds: int, seed: int) -> dict:
-    sim = Simulation("fig14_medium", seed=seed)
+def measure(cycles: int, rounds: int, seed: int, fall: str | None = None) -> dict:
+    scenario = load_scenario("fig14_medium")
+    if fall is not None:
+        scenario = dataclasses.replace(
+            scenario, dynamics=dataclasses.replace(scenario.dynamics, fall=fall)
+        )
+    sim = Simulation(scenario, seed=seed)
     sim.run(20)  # warm-up: compiled kernels, an excited bed
     bare_neighbour_reads(sim.state.owner.copy(), 1)
     n_particles = sim.state.kind.shape[0]
@@ -109,6 +116,12 @@ def main() -> None:
          ""),
         ("engine / bare kernel", f"{m['ratio']:.2f}x", f"<= {TARGET_RATIO}x"),
     ]  # fmt: skip
+    sync = measure(args.cycles, args.rounds, seed=0, fall="synchronous")
+    rows += [
+        ("the paper's synchronous update: cycles/s", f"{sync['cycles_per_s']:.0f}", ""),
+        ("the synchronous update: sub-steps per cycle", f"{sync['substeps_per_cycle']:.1f}", ""),
+        ("the synchronous update: engine / bare kernel", f"{sync['ratio']:.2f}x", ""),
+    ]
     if not args.no_cold:
         rows.append(("cold start: Simulation + first cycle, empty cache (s)",
                      f"{cold_start():.1f}", f"<= {TARGET_COLD_S:.0f}"))  # fmt: skip

@@ -63,6 +63,17 @@ def heap_height(snapshot: dict) -> float:
     return float(surface[middle & small].mean() - surface[~middle & small].mean())
 
 
+#: Columns from a wall within which an intruder's centre counts as "at the wall".
+WALL_BAND = 8
+
+
+def near_walls(snapshot: dict) -> float:
+    """Share of the intruders whose centre is within `WALL_BAND` columns of a wall."""
+    width = snapshot["species"].shape[1] - 2
+    col = snapshot["particle_centre"][metrics.intruder_ids(snapshot), 1] - 1  # inner column
+    return float(np.mean((col < WALL_BAND) | (col >= width - WALL_BAND)))
+
+
 def run_until(scenario: Scenario, seed: int, cycles: int, stop_at_t_all: bool) -> Run:
     """Run up to ``cycles`` cycles of the scenario's profile, timing T_first and T_all; the
     heap is the growth of `heap_height`, averaged over the last quarter of the cycles run, from
@@ -265,7 +276,9 @@ def fig14_15(name: str, figure: str, seeds: int, cycles: int, images: Path) -> t
             "the same as Fig 14 (a central heap, intruders moving to the walls), with a "
             "shorter segregation time than Fig 14's; no number is given"
         )
-        verdict = " (against Fig 14: below)"
+        verdict = ""  # compared with Fig 14's at the end, where both were run
+    start = np.mean([near_walls(Simulation(scenario, seed=s).snapshot()) for s in range(seeds)])
+    end = np.mean([near_walls(r.final) for r in runs])
     text = "\n".join([
         f"## Fig {figure[3:]}: `{name}` with wall friction (h = {h} at the centre)", "",
         f"Paper: {paper}.", "",
@@ -277,6 +290,8 @@ def fig14_15(name: str, figure: str, seeds: int, cycles: int, images: Path) -> t
         f"friction, {heap_flat}. An odd uniform lift is not a translation at the walls on "
         "this lattice (docs/model.md, Excitation) and heaps a little; the paper's uniform lift "
         f"(Fig 12) is the even h = {UNIFORM_AMPLITUDE}.",
+        f"- at the walls (`near_walls`: intruder centres within {WALL_BAND} columns of a "
+        f"wall): {start:.0%} of the intruders at the start, {end:.0%} after {cycles} cycles",
         "", f"![final bed, seed 0](images/{picture})", "",
     ])  # fmt: skip
     return text, t_all
@@ -387,8 +402,9 @@ def reproduce(figures: list[str], seeds: int, cycles: int, out: Path) -> Path:
     which = "all" if list(figures) == list(FIGURES) else " ".join(figures)
     parts = ["# Reproduction of the paper's figures", "",
              f"Written by `seg-env reproduce {which} --seeds {seeds} "
-             f"--max-cycles {cycles}`; every number below comes from that command. All runs "
-             f"use the calibrated dynamics `{CALIBRATED}` (docs/model.md, Calibration). Seeds "
+             f"--max-cycles {cycles}`; every number below comes from that command. The runs "
+             f"use the calibrated dynamics `{CALIBRATED}`, the defaults (docs/model.md, "
+             "Calibration), except the comparisons of the Calibration section. Seeds "
              f"0..{seeds - 1} of each scenario; runs that never reach segregation are censored "
              f"at {cycles} cycles (\"> {cycles}\").", ""]  # fmt: skip
     if "fig11" in figures:
@@ -401,9 +417,12 @@ def reproduce(figures: list[str], seeds: int, cycles: int, out: Path) -> Path:
             text, both[name] = fig14_15(name, fig, seeds, cycles, images)
             parts.append(text)
     if len(both) == 2:
-        m = median_censored(both["fig14_medium"], cycles)
-        g = median_censored(both["fig15_large"], cycles)
-        parts += [f"Large against medium: median T_all {g} against {m}.", ""]
+        m, g = both["fig14_medium"], both["fig15_large"]
+        lower = median_value(g) < median_value(m)
+        parts += [f"Large against medium: median T_all {median_censored(g, cycles)} against "
+                  f"{median_censored(m, cycles)}: {'lower' if lower else 'not lower'}; "
+                  f"{'sooner' if sooner(g, m, cycles) else 'not sooner'} at every cycle "
+                  "(`sooner`).", ""]  # fmt: skip
     if "fig16" in figures:
         parts.append(fig16(seeds, cycles, images))
     if "calibration" in figures:

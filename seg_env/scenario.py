@@ -40,7 +40,8 @@ def available_scenarios() -> list[str]:
 
 @dataclass(frozen=True)
 class FrictionProfile:
-    """Lift across the container width (paper Fig 13): largest at the centre.
+    """Lift across the container width (paper Fig 13): largest in the middle, held back by the
+    walls.
 
     ``amplitude`` is the centre lift h in rows; ``edge_ratio`` the lift at the walls as a
     fraction of h; ``shape`` how it falls from centre to wall: ``wall_layer`` lifts the
@@ -150,7 +151,7 @@ class Scenario:
     def with_profile(self, **changes: Any) -> Scenario:
         """A copy with the friction profile's fields changed (shape, amplitude, edge_ratio)."""
         profile = dataclasses.replace(self.container.profile, **changes)
-        _check_profile(profile, self.container.headroom, self.source)
+        _check_profile(profile, self.container.width, self.container.headroom, self.source)
         container = dataclasses.replace(self.container, profile=profile)
         return dataclasses.replace(self, container=container)
 
@@ -190,7 +191,7 @@ def _fields(cls: type) -> tuple[str, ...]:
     return tuple(f.name for f in dataclasses.fields(cls))
 
 
-def _check_profile(profile: FrictionProfile, headroom: int, source: str) -> None:
+def _check_profile(profile: FrictionProfile, width: int, headroom: int, source: str) -> None:
     if profile.shape not in PROFILE_SHAPES:
         raise _fail(source, "container.profile.shape", profile.shape, f"one of {PROFILE_SHAPES}")
     _int(source, "container.profile.amplitude", profile.amplitude, minimum=0)
@@ -203,6 +204,9 @@ def _check_profile(profile: FrictionProfile, headroom: int, source: str) -> None
         )
     _float(source, "container.profile.edge_ratio", profile.edge_ratio, 0.0, 1.0)
     _int(source, "container.profile.wall_layer", profile.wall_layer, minimum=1)
+    if profile.shape == "wall_layer" and 2 * profile.wall_layer > width:
+        raise _fail(source, "container.profile.wall_layer", profile.wall_layer,
+                    f"at most half the width, {width // 2} columns")  # fmt: skip
 
 
 def _container(source: str, raw: Any) -> Container:
@@ -212,10 +216,7 @@ def _container(source: str, raw: Any) -> Container:
     headroom = _int(source, "container.headroom", data.get("headroom", Container.headroom))
     pdata = _mapping(source, "container.profile", data.get("profile"), _fields(FrictionProfile))
     profile = FrictionProfile(**pdata)
-    _check_profile(profile, headroom, source)
-    if profile.shape == "wall_layer" and 2 * profile.wall_layer > width:
-        raise _fail(source, "container.profile.wall_layer", profile.wall_layer,
-                    f"at most half the width, {width // 2} columns")  # fmt: skip
+    _check_profile(profile, width, headroom, source)
     return Container(width=width, height=height, headroom=headroom, profile=profile)
 
 

@@ -74,15 +74,22 @@ def test_kernels_match_the_reference_step_by_step(seed, width, small, friction, 
     assert checked_collisions > 0, "the comparison must cover rebounds"
 
 
-@pytest.mark.parametrize("fall", [{"fall": "synchronous"}, {"fall": "rigid", "fall_jitter": 0.3}])
-def test_full_settle_equals_settling_one_sub_step_at_a_time(fall):
+@pytest.mark.parametrize(
+    ("seed", "fall"),
+    [
+        (9, {"fall": "synchronous"}),
+        (9, {"fall": "rigid", "fall_jitter": 0.3}),
+        (4, {"fall": "rigid", "fall_jitter": 0.01}),
+    ],
+)
+def test_full_settle_equals_settling_one_sub_step_at_a_time(seed, fall):
     """The awake flags only skip work: a whole-cycle settle (which keeps them between
     sub-steps) gives exactly what sub-steps with everything awake give."""
     data = scenario(22, 150, 0.2, 0.5)
     data["dynamics"].update(fall)
-    whole = Simulation(load_scenario(data), seed=9)
-    stepwise = Simulation(load_scenario(data), seed=9)
-    rng = np.random.default_rng(9)
+    whole = Simulation(load_scenario(data), seed=seed)
+    stepwise = Simulation(load_scenario(data), seed=seed)
+    rng = np.random.default_rng(seed)
     for cycle in range(6):
         lift = rng.integers(0, 7, whole.width).astype(np.int64)
         shift = 1 if cycle % 2 == 0 else -1

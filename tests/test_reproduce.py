@@ -4,6 +4,7 @@ import subprocess
 import sys
 
 import numpy as np
+import pytest
 
 from seg_env import Simulation, metrics
 from seg_env.reproduce import (
@@ -11,6 +12,7 @@ from seg_env.reproduce import (
     calibrated,
     fig12_heights,
     median_value,
+    near_walls,
     run_until,
     sooner,
     two_groups,
@@ -61,8 +63,10 @@ def test_a_poured_unshaken_bed_does_not_count_as_two_groups():
     assert not two_groups(np.concatenate(heights))
 
 
-def test_fig12_intruders_split_into_a_risen_group_and_one_left_at_the_bottom():
-    heights = [fig12_heights(s, (200,))[0][200] for s in range(8)]
+@pytest.mark.parametrize("seeds", [range(8), range(8, 16)], ids=["calibration", "held_out"])
+def test_fig12_intruders_split_into_a_risen_group_and_one_left_at_the_bottom(seeds):
+    """Seeds 0..7 chose fall_jitter (docs/model.md); 8..15 were not used for it."""
+    heights = [fig12_heights(s, (200,))[0][200] for s in seeds]
     assert two_groups(np.concatenate(heights))
 
 
@@ -78,6 +82,25 @@ def test_reproduce_command_writes_the_document(tmp_path):
     assert (tmp_path / "images" / "fig11_pile_large.png").exists()
 
 
+def test_risen_intruders_move_to_the_walls():
+    sc = calibrated("fig14_medium")
+    start = np.mean([near_walls(Simulation(sc, seed=s).snapshot()) for s in range(4)])
+    end = np.mean([near_walls(run_until(sc, s, 100, stop_at_t_all=False).final) for s in range(4)])
+    assert end >= 0.5 and end > start + 0.3
+
+
+def test_reproduce_writes_the_wall_friction_figures(tmp_path):
+    out = subprocess.run(
+        [sys.executable, "-m", "seg_env.cli", "reproduce", "fig15", "--seeds", "1",
+         "--max-cycles", "30", "--out", str(tmp_path)],
+        capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    assert out.returncode == 0, out.stderr
+    text = (tmp_path / "reproduction.md").read_text()
+    assert "## Fig 15: `fig15_large`" in text and "T_all: median" in text
+    assert "near_walls" in text and (tmp_path / "images" / "fig15_final.png").exists()
+
+
 def median_t_all(name: str, seeds: range, cap: int) -> float:
     sc = calibrated(name)
     return median_value([run_until(sc, s, cap, stop_at_t_all=True).t_all for s in seeds])
@@ -87,5 +110,5 @@ def test_fig14_segregation_time_is_within_a_factor_of_two_of_the_papers_40_cycle
     assert 20 <= median_t_all("fig14_medium", range(8), 200) <= 80
 
 
-def test_large_intruders_segregate_faster_than_medium_ones():
+def test_large_intruders_median_segregation_time_is_below_medium_ones():
     assert median_t_all("fig15_large", range(8), 200) < median_t_all("fig14_medium", range(8), 200)

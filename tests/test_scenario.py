@@ -43,6 +43,8 @@ def test_wall_layer_profile_holds_back_only_the_columns_by_the_walls():
     assert sc.lift_profile(5).tolist() == [2] * 4 + [5] * 47 + [2] * 4
     narrow = sc.with_profile(wall_layer=1, edge_ratio=0.0)
     assert narrow.lift_profile().tolist() == [0] + [3] * 53 + [0]
+    with pytest.raises(ValueError, match="container.profile.wall_layer: got 40"):
+        sc.with_profile(wall_layer=40)
 
 
 def test_fig12_has_uniform_lift_4():

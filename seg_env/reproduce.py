@@ -11,6 +11,7 @@ import dataclasses
 import statistics
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -98,6 +99,16 @@ def run_until(scenario: Scenario, seed: int, cycles: int, stop_at_t_all: bool) -
     return Run(seed, t_first, t_all, heap, sim.snapshot())
 
 
+def t_all_times(scenario: Scenario, seeds: range, cycles: int) -> list[int | None]:
+    """T_all of each seed's run, stopped there (None: not reached by ``cycles``)."""
+    return [run_until(scenario, s, cycles, stop_at_t_all=True).t_all for s in seeds]
+
+
+def count_censored(times: list[int | None]) -> int:
+    """Runs that did not get there by the cap."""
+    return sum(t is None for t in times)
+
+
 def median_value(times: list[int | None]) -> float:
     """The median with censored runs (None) counted as later than every reached one (inf)."""
     return float(statistics.median(sorted(t if t is not None else np.inf for t in times)))
@@ -127,7 +138,7 @@ def sooner(times: list[int | None], other: list[int | None], cap: int) -> bool:
 
 
 def describe_times(times: list[int | None], cap: int) -> str:
-    censored = sum(t is None for t in times)
+    censored = count_censored(times)
     shown = ", ".join(f"> {cap}" if t is None else str(t) for t in times)
     return f"median {median_censored(times, cap)} ({censored} of {len(times)} censored; {shown})"
 
@@ -137,6 +148,19 @@ def save_frame(snapshot: dict, path: Path) -> str:
     rows = min(snapshot["species"].shape[0], int(occupied.max()) + 7) if occupied.size else None
     render.write_png(path, render.frame(snapshot, scale=4, rows=rows))
     return path.name
+
+
+def finish_plot(fig: Any, ax: Any, xlabel: str, ylabel: str, title: str, path: Path) -> None:
+    """Label a one-axes figure, write it to ``path`` and close it."""
+    import matplotlib.pyplot as plt
+
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title, fontsize=9)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
 
 
 def fig11(seeds: int, images: Path) -> str:
@@ -228,13 +252,8 @@ def fig12(seeds: int, cycles: int, images: Path) -> str:
         if k in (0, cycles // 4, cycles):
             ax.hist(z, bins=20, range=(0, 1.3), histtype="step", linewidth=1.5,
                     label=f"cycle {k}")  # fmt: skip
-    ax.set_xlabel("intruder centre height / bed height")
-    ax.set_ylabel("intruders")
-    ax.set_title(f"fig12_no_friction, {seeds} seeds", fontsize=9)
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(images / "fig12_histogram.png", dpi=100)
-    plt.close(fig)
+    finish_plot(fig, ax, "intruder centre height / bed height", "intruders",
+                f"fig12_no_friction, {seeds} seeds", images / "fig12_histogram.png")  # fmt: skip
     final = two_groups(np.concatenate([run[cycles] for run in runs]))
     verdict = ("reproduced: after the last cycle a group still lies on the floor, apart from "
                "the risen one" if final else "not reproduced: no group stays at the bottom "
@@ -313,7 +332,7 @@ def fig16(seeds: int, cycles: int, images: Path) -> str:
         xs, mids, lows, highs = [], [], [], []
         for h in range(1, 6):
             sc = calibrated(name).with_profile(amplitude=h)
-            times = [run_until(sc, s, cycles, stop_at_t_all=True).t_all for s in range(seeds)]
+            times = t_all_times(sc, range(seeds), cycles)
             values = np.array([t if t is not None else cycles for t in times], float)
             xs.append(h + (k - 0.5) * 0.1)
             mids.append(np.median(values))
@@ -325,13 +344,8 @@ def fig16(seeds: int, cycles: int, images: Path) -> str:
                     marker="o", capsize=3, label=name)  # fmt: skip
     for h in range(1, 6):
         lines.append(f"| {h} | {medians[('fig14_medium', h)]} | {medians[('fig15_large', h)]} |")
-    ax.set_xlabel("lift amplitude h (rows at the centre)")
-    ax.set_ylabel("T_all (median, IQR; capped)")
-    ax.set_title(f"{seeds} seeds, cap {cycles} cycles", fontsize=9)
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(images / "fig16.png", dpi=100)
-    plt.close(fig)
+    finish_plot(fig, ax, "lift amplitude h (rows at the centre)", "T_all (median, IQR; capped)",
+                f"{seeds} seeds, cap {cycles} cycles", images / "fig16.png")  # fmt: skip
     lines.append("")
     for name in ("fig14_medium", "fig15_large"):
         faster = [sooner(raw[(name, h + 1)], raw[(name, h)], cycles) for h in range(1, 5)]
@@ -368,9 +382,8 @@ def calibration(seeds: int, cycles: int) -> str:
         cells = []
         for name in ("fig14_medium", "fig15_large"):
             sc = calibrated(name, **dynamics)
-            times = [run_until(sc, s, cycles, stop_at_t_all=True).t_all for s in range(seeds)]
-            censored = sum(t is None for t in times)
-            cells.append(f"{median_censored(times, cycles)} ({censored} censored)")
+            times = t_all_times(sc, range(seeds), cycles)
+            cells.append(f"{median_censored(times, cycles)} ({count_censored(times)} censored)")
         z = np.concatenate(
             [fig12_heights(s, (cycles,), **dynamics)[0][cycles] for s in range(seeds)]
         )
@@ -388,9 +401,8 @@ def calibration(seeds: int, cycles: int) -> str:
         cells = []
         for h in range(2, 6):
             sc = calibrated("fig14_medium").with_profile(shape=shape, amplitude=h)
-            times = [run_until(sc, s, cycles, stop_at_t_all=True).t_all for s in range(seeds)]
-            cells.append(f"{median_censored(times, cycles)} ({sum(t is None for t in times)} "
-                         "censored)")  # fmt: skip
+            times = t_all_times(sc, range(seeds), cycles)
+            cells.append(f"{median_censored(times, cycles)} ({count_censored(times)} censored)")
         lines.append(f"| `{shape}` | {' | '.join(cells)} |")
     return "\n".join(lines + [""])
 

@@ -15,6 +15,7 @@ from seg_env.reproduce import (
     near_walls,
     run_until,
     sooner,
+    t_all_times,
     two_groups,
 )
 
@@ -37,7 +38,7 @@ def test_piles_pack_in_the_papers_order():
 def test_segregation_is_sooner_at_h4_than_at_h2_with_wall_friction():
     def t_all(h):
         sc = calibrated("fig14_medium").with_profile(amplitude=h)
-        return [run_until(sc, s, 200, stop_at_t_all=True).t_all for s in range(8)]
+        return t_all_times(sc, range(8), 200)
 
     assert sooner(t_all(4), t_all(2), 200)
 
@@ -103,7 +104,7 @@ def test_reproduce_writes_the_wall_friction_figures(tmp_path):
 
 def median_t_all(name: str, seeds: range, cap: int) -> float:
     sc = calibrated(name)
-    return median_value([run_until(sc, s, cap, stop_at_t_all=True).t_all for s in seeds])
+    return median_value(t_all_times(sc, seeds, cap))
 
 
 def test_fig14_segregation_time_is_within_a_factor_of_two_of_the_papers_40_cycles():

@@ -11,6 +11,7 @@ import numpy as np
 from gymnasium import spaces
 
 from seg_env import metrics, render
+from seg_env.codes import SMALL, WALL
 from seg_env.engine import Simulation
 from seg_env.engine.measures import BedMeter
 from seg_env.engine.rng import seed_stream
@@ -414,7 +415,9 @@ class VibratoryBedEnv(gym.Env):
         if self.obs_mode == "image":
             owner = self._sim.state.owner[::-1]  # floor at the bottom row
             species = np.where(owner >= 0, self._species[np.maximum(owner, 0)], 0)
-            image = np.stack([species == 1, species > 1, owner == -2]).astype(np.uint8) * 255
+            image = (
+                np.stack([species == SMALL, species > SMALL, owner == WALL]).astype(np.uint8) * 255
+            )
             return np.ascontiguousarray(image)
         if self.obs_mode == "surface":
             top = np.where(m.top_owner >= 0, self._species[np.maximum(m.top_owner, 0)], 0)

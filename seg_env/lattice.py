@@ -14,15 +14,16 @@ from __future__ import annotations
 
 import numpy as np
 
-# Direction codes: 0..5 are the six lattice directions, counter-clockwise from East (angle 60*k
-# degrees). REST and FALL are the two extra velocity states of a particle.
-E, NE, NW, W, SW, SE = 0, 1, 2, 3, 4, 5
-REST = 6  # at rest
-FALL = 7  # falling straight down: realised as SW or SE, chosen each sub-step
-DIRECTION_NAMES = ("E", "NE", "NW", "W", "SW", "SE", "REST", "FALL")
+from seg_env.codes import DIRECTION_NAMES, DOWN2, FALL, NE, NW, REST, SE, SW, E, W
 
-# Axial components (a, b) of the unit step in each direction.
-AXIAL_STEPS = np.array([[1, 0], [0, 1], [-1, 1], [-1, 0], [0, -1], [1, -1]], dtype=np.int64)
+__all__ = ["AXIAL_STEPS", "DIRECTION_NAMES", "DOWN2", "FALL", "REST", "E", "NE", "NW", "SE",
+           "SW", "W"]  # fmt: skip
+
+# Axial components (a, b) of each move of the shape tables: the unit step in each of the six
+# directions (codes E..SE), then DOWN2, two rows straight down.
+AXIAL_STEPS = np.array(
+    [[1, 0], [0, 1], [-1, 1], [-1, 0], [0, -1], [1, -1], [1, -2]], dtype=np.int64
+)
 
 
 def translate(row: int, col: int, a: int, b: int) -> tuple[int, int]:
@@ -75,18 +76,8 @@ def disk_row_widths(r2: int) -> list[int]:
 
 
 def step_offset(direction: int, parity: int) -> tuple[int, int]:
-    """Offset-row ``(drow, dcol)`` of one step in ``direction`` from a row of ``parity``."""
+    """Offset-row ``(drow, dcol)`` of one move (a direction, or DOWN2) from a row of
+    ``parity``."""
     a, b = AXIAL_STEPS[direction]
     row, col = translate(parity, 0, int(a), int(b))
     return row - parity, col
-
-
-def lift_axial(rows: int, shift: int) -> tuple[int, int]:
-    """Axial translation that lifts by ``rows`` rows.
-
-    An even lift is a vertical translation. An odd lift must also move half a cell sideways:
-    ``shift`` = +1 (East) or -1 (West) picks the side.
-    """
-    if rows % 2 == 0:
-        return -rows // 2, rows
-    return (shift - rows) // 2, rows

@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-SMALL = 1
+from seg_env.codes import SMALL
 
 
 def inner(species: np.ndarray) -> np.ndarray:
@@ -164,3 +164,64 @@ def first_and_all(at_surface: Sequence[Sequence[bool]]) -> tuple[int | None, int
             t_all = k
             break
     return t_first, t_all
+
+
+def physical_x(centre: np.ndarray) -> np.ndarray:
+    """Physical x of grid ``(row, col)`` centres, in cell widths (odd rows sit half a cell to
+    the right); shape ``(N,)`` float64."""
+    centre = np.asarray(centre)
+    return centre[:, 1] + 0.5 * (centre[:, 0] & 1)
+
+
+def particle_cells(snapshot: Mapping[str, Any]) -> np.ndarray:
+    """Cells of every particle (its mass), from the snapshot's grid; shape ``(N,)`` int64."""
+    pid = np.asarray(snapshot["particle_id"])
+    return np.bincount(pid[pid >= 0].ravel(), minlength=len(snapshot["particle_species"]))
+
+
+def band_displacement(
+    before: Mapping[str, Any],
+    after: Mapping[str, Any],
+    bands: Sequence[tuple[int, int]],
+    by_mass: bool = True,
+) -> np.ndarray:
+    """Mean vertical displacement, in rows, from ``before`` to ``after`` (two snapshots of
+    one run) of the particles whose centre started in each band of inner columns.
+
+    ``bands`` holds ``(first, stop)`` ranges of inner columns (0 is the column by the left
+    wall). ``by_mass`` weights each particle by its cells, so the band's value is the
+    displacement of its centre of mass: an intruder rising through small grains, which sink
+    around it, moves no mass. A convection roll does: up in the middle, down by the walls.
+    NaN for a band that started empty. Shape ``(len(bands),)`` float64.
+    """
+    c0 = np.asarray(before["particle_centre"])
+    c1 = np.asarray(after["particle_centre"])
+    if c0.shape != c1.shape:
+        raise ValueError(f"after: got {c1.shape[0]} particles, expected {c0.shape[0]} (before)")
+    placed = (c0[:, 0] >= 0) & (c1[:, 0] >= 0)
+    col = c0[:, 1] - 1
+    weight = particle_cells(before).astype(np.float64) if by_mass else np.ones(len(c0))
+    dz = (c1[:, 0] - c0[:, 0]).astype(np.float64)
+    out = np.full(len(bands), np.nan)
+    for i, (first, stop) in enumerate(bands):
+        if stop <= first:
+            raise ValueError(f"bands[{i}]: got {(first, stop)}, expected first < stop")
+        inside = placed & (col >= first) & (col < stop)
+        if inside.any():
+            out[i] = float(np.sum(weight[inside] * dz[inside]) / np.sum(weight[inside]))
+    return out
+
+
+def centre_over_edges(snapshot: Mapping[str, Any]) -> float:
+    """Mean free-surface height of the middle third of the columns minus the outer thirds',
+    over the columns topped by a small particle (a risen intruder's bump is not a heap); NaN
+    when intruders top every column of a part."""
+    surface = surface_height(snapshot).astype(float)
+    owner = surface_owner(snapshot)
+    small = (owner >= 0) & (np.asarray(snapshot["particle_species"])[np.maximum(owner, 0)] == SMALL)
+    third = surface.size // 3
+    middle = np.zeros(surface.size, bool)
+    middle[third : surface.size - third] = True
+    if not (middle & small).any() or not (~middle & small).any():
+        return float("nan")
+    return float(surface[middle & small].mean() - surface[~middle & small].mean())

@@ -15,6 +15,8 @@ from typing import Any
 
 import numpy as np
 
+from seg_env.codes import SMALL, SPECIES_VOID, SPECIES_WALL, WALL
+
 SQRT3_HALF = np.sqrt(3.0) / 2.0
 WALL_RGB = (70, 70, 70)
 VOID_RGB = (250, 250, 250)
@@ -71,14 +73,14 @@ def cell_colours(snapshot: Mapping[str, Any]) -> tuple[np.ndarray, np.ndarray]:
     pid = np.asarray(snapshot["particle_id"])
     rgb = np.empty(species.shape + (3,), np.uint8)
     rgb[...] = VOID_RGB
-    rgb[species == -1] = WALL_RGB
-    rgb[species == 1] = SMALL_RGB
-    intruders = np.flatnonzero(np.asarray(snapshot["particle_species"]) != 1)
+    rgb[species == SPECIES_WALL] = WALL_RGB
+    rgb[species == SMALL] = SMALL_RGB
+    intruders = np.flatnonzero(np.asarray(snapshot["particle_species"]) != SMALL)
     rank = np.full(len(snapshot["particle_species"]), -1)
     rank[intruders] = np.arange(intruders.size)
-    big = species > 1
+    big = species > SMALL
     rgb[big] = INTRUDER_RGB[rank[pid[big]] % len(INTRUDER_RGB)]
-    label = np.where(species == -1, -2, pid)
+    label = np.where(species == SPECIES_WALL, WALL, pid)
     return rgb, label
 
 
@@ -113,7 +115,7 @@ def text(snapshot: Mapping[str, Any], rows: int | None = None) -> str:
     (A, B, ... by intruder rank); odd rows are indented by one space (the half-cell offset)."""
     species = np.asarray(snapshot["species"])
     pid = np.asarray(snapshot["particle_id"])
-    intruders = np.flatnonzero(np.asarray(snapshot["particle_species"]) != 1)
+    intruders = np.flatnonzero(np.asarray(snapshot["particle_species"]) != SMALL)
     rank = {int(p): k for k, p in enumerate(intruders)}
     letters = "ABCDEFGHIJKLMNOPQRSTUVWXYZ"
     top = species.shape[0] if rows is None else rows
@@ -122,11 +124,11 @@ def text(snapshot: Mapping[str, Any], rows: int | None = None) -> str:
         chars = []
         for c in range(species.shape[1]):
             s = species[r, c]
-            if s == -1:
+            if s == SPECIES_WALL:
                 chars.append("#")
-            elif s == 0:
+            elif s == SPECIES_VOID:
                 chars.append(".")
-            elif s == 1:
+            elif s == SMALL:
                 chars.append("o")
             else:
                 chars.append(letters[rank[int(pid[r, c])] % len(letters)])

@@ -50,18 +50,8 @@ class Run:
 
 
 def heap_height(snapshot: dict) -> float:
-    """Mean free-surface height of the middle third of the columns minus the outer thirds',
-    over the columns topped by a small particle (a risen intruder's bump is not a heap); NaN
-    when intruders top every column of a part."""
-    surface = metrics.surface_height(snapshot).astype(float)
-    owner = metrics.surface_owner(snapshot)
-    small = (owner >= 0) & (snapshot["particle_species"][np.maximum(owner, 0)] == metrics.SMALL)
-    third = surface.size // 3
-    middle = np.zeros(surface.size, bool)
-    middle[third : surface.size - third] = True
-    if not (middle & small).any() or not (~middle & small).any():
-        return float("nan")
-    return float(surface[middle & small].mean() - surface[~middle & small].mean())
+    """The heap: :func:`seg_env.metrics.centre_over_edges`."""
+    return metrics.centre_over_edges(snapshot)
 
 
 #: Columns from a wall within which an intruder's centre counts as "at the wall".

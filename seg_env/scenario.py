@@ -16,10 +16,9 @@ from typing import Any
 import numpy as np
 import yaml
 
+from seg_env.codes import BUILTIN_SPECIES
 from seg_env.lattice import disk_axial, disk_row_widths
 
-#: Built-in species: name -> (species id, r2). Further species get ids 4, 5, ... in order.
-BUILTIN_SPECIES = {"small": (1, 0), "medium": (2, 7), "large": (3, 13)}
 PROFILE_SHAPES = ("uniform", "wall_layer", "parabolic", "linear", "cosine")
 INITIAL_METHODS = ("pour", "layered", "explicit")
 FALL_MODES = ("synchronous", "rigid")
@@ -121,7 +120,7 @@ class Dynamics:
     friction: float = 0.2  # probability that a collision brings the particle to rest
     max_speed: int = 8  # cells of fall; a cap on the speed a falling particle gains
     fall: str = "rigid"  # calibrated (docs/model.md); "synchronous" is the paper's own update
-    fall_jitter: float = 0.01  # rigid fall only: probability of a random SW/SE step
+    fall_jitter: float = 0.0  # rigid fall only: probability of a random SW/SE step (off)
     quiet_substeps: int = 3  # K: a cycle ends after K sub-steps in which nothing moved
     max_substeps: int = 2000  # cap on the sub-steps of one cycle
 

@@ -23,12 +23,13 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv as VecEnvBase
 
+from seg_env.codes import SMALL, WALL
+from seg_env.engine.args import SCRATCH_FIELDS as WORK_FIELDS
+from seg_env.engine.args import kernel_args
 from seg_env.engine.batch import measure_batch, tap_batch
 from seg_env.engine.measures import BedMeasures, measure_bed
-from seg_env.engine.state import STATE_FIELDS, fall_mode
+from seg_env.engine.state import STATE_FIELDS
 from seg_env.env import VibratoryBedEnv
-
-WORK_FIELDS = ("stamp", "active", "move", "awake", "order", "flags")
 
 
 class VibratoryBedVectorEnv(VectorEnv):
@@ -169,14 +170,9 @@ class VibratoryBedVectorEnv(VectorEnv):
         lift, clipped = self.lifts(actions)
         cells = self._m.column_cells
         mean_lift = (cells * lift).sum(axis=1) / np.maximum(cells.sum(axis=1), 1)
-        s, w, t = self._state, self._work, first.simulation._work.tables
-        dyn = first.scenario.dynamics
-        tap_batch(s["owner"], w["stamp"], s["counters"], s["centre"], s["kind"], s["vdir"],
-                  s["speed"], s["rng"], t.cells, t.ncells, t.lead, t.nlead, t.trail, t.ntrail,
-                  t.extent, t.mass, dyn.restitution, dyn.friction, dyn.max_speed,
-                  fall_mode(dyn), dyn.fall_jitter, dyn.quiet_substeps, dyn.max_substeps, lift,
-                  w["active"], w["move"], w["awake"], w["order"], w["flags"], mask,
-                  self._stats)  # fmt: skip
+        tables = first.simulation._work.tables
+        args = kernel_args(self._state, self._work, tables, first.scenario.dynamics)
+        tap_batch(lift, mask, self._stats, *args)
         self._measure_all()
         energy = -first.energy_cost * mean_lift / first.max_lift
         seg = self._segregation()
@@ -202,7 +198,7 @@ class VibratoryBedVectorEnv(VectorEnv):
                 infos.append(None)
                 continue
             infos.append({
-                "cycle": int(s["counters"][i, 0]),
+                "cycle": int(self._state["counters"][i, 0]),
                 "segregation_index": float(seg[i]),
                 "lacey_index": float(self._lacey[i]),
                 "intruders_at_surface": int(at_top[i].sum()),
@@ -297,7 +293,7 @@ class VibratoryBedVectorEnv(VectorEnv):
         if first.obs_mode == "image":
             owner = self._state["owner"][:, ::-1]
             species = np.where(owner >= 0, species_of[np.maximum(owner, 0)], 0)
-            image = np.stack([species == 1, species > 1, owner == -2], axis=1)
+            image = np.stack([species == SMALL, species > SMALL, owner == WALL], axis=1)
             return np.ascontiguousarray(image.astype(np.uint8) * 255)
         if first.obs_mode == "surface":
             top = np.where(m.top_owner >= 0, species_of[np.maximum(m.top_owner, 0)], 0)

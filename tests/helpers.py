@@ -4,8 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from seg_env import Simulation
-from seg_env.engine import kernels
+from seg_env import Simulation, codes
 
 #: A small mixed bed: fast enough for hypothesis, every species kind present.
 SMALL_MIXED = {
@@ -32,7 +31,7 @@ def check_invariants(sim: Simulation, walls: np.ndarray, cells_per_species: dict
     t = sim._work.tables
     owner = s.owner
     # walls intact, and nothing but walls on them
-    assert np.array_equal(owner == kernels.WALL, walls)
+    assert np.array_equal(owner == codes.WALL, walls)
     # every particle is an exact translation of its template: its cells are precisely the
     # disk around its centre (so no cell holds two particles: a cell stores one owner)
     counted = np.bincount(owner[owner >= 0].ravel(), minlength=s.kind.shape[0])
@@ -60,4 +59,4 @@ def reference_counts(sim: Simulation) -> tuple[np.ndarray, dict]:
     got = {
         int(k): int(v) for k, v in zip(*np.unique(snap["species"], return_counts=True), strict=True)
     }
-    return sim.state.owner == kernels.WALL, {k: v for k, v in got.items() if k > 0}
+    return sim.state.owner == codes.WALL, {k: v for k, v in got.items() if k > 0}

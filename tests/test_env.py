@@ -14,7 +14,7 @@ from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 import seg_env
 from seg_env import ENV_IDS, metrics
-from seg_env.engine import kernels, measures
+from seg_env.engine import cycle, measures, pour
 from seg_env.env import INFO_KEYS
 
 MIXING, SEPARATION = ENV_IDS
@@ -272,7 +272,7 @@ def test_kernels_compile_once_per_signature_over_a_rollout():
             env.reset(seed=0)
             for _ in range(20):
                 env.step(env.action_space.sample())
-    for kernel in (kernels.tap_cycle, kernels.settle, kernels.pour, measures.measure_bed):
+    for kernel in (cycle.tap_cycle, cycle.settle, pour.pour, measures.measure_bed):
         assert len(kernel.signatures) == 1, kernel
 
 

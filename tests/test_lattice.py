@@ -1,12 +1,12 @@
 import numpy as np
 import pytest
 
+from seg_env.codes import DOWN2
 from seg_env.engine.templates import shape_tables
 from seg_env.lattice import (
     disk_axial,
     disk_offsets,
     disk_row_widths,
-    lift_axial,
     physical_position,
     step_offset,
     translate,
@@ -47,15 +47,17 @@ def test_steps_reach_the_six_neighbours_at_unit_distance():
             assert angle == pytest.approx(60 * d)
 
 
-@pytest.mark.parametrize("rows", [1, 2, 3, 4, 5])
-@pytest.mark.parametrize("shift", [1, -1])
-def test_lift_is_vertical_up_to_half_a_cell(rows, shift):
-    a, b = lift_axial(rows, shift)
+@pytest.mark.parametrize("rows", [2, 4, 6])
+def test_an_even_lift_and_the_drop_are_vertical_translations(rows):
     for parity in (0, 1):
-        r, c = translate(parity, 3, a, b)
-        dx = physical_position(r, c)[0] - physical_position(parity, 3)[0]
+        r, c = translate(parity, 3, -(rows // 2), rows)
         assert r - parity == rows
-        assert dx == pytest.approx(0.0 if rows % 2 == 0 else 0.5 * shift)
+        assert physical_position(r, c)[0] == pytest.approx(physical_position(parity, 3)[0])
+        dr, dc = step_offset(DOWN2, parity)
+        assert dr == -2
+        assert physical_position(parity + dr, 3 + dc)[0] == pytest.approx(
+            physical_position(parity, 3)[0]
+        )
 
 
 def test_shape_tables_edges_are_the_translated_disk_differences():

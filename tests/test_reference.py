@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 from helpers import SMALL_MIXED
 
-from seg_env import Simulation, load_scenario
-from seg_env.engine import kernels
+from seg_env import Simulation, codes, load_scenario
+from seg_env.engine.lift import even_lift, lift_bed
 from seg_env.engine.reference import ReferenceLattice
 from seg_env.engine.state import STATE_FIELDS, settle, species_r2
 
@@ -14,10 +14,12 @@ def kernel_substep(sim: Simulation) -> None:
     settle(sim.state, sim._work, sim.scenario.dynamics, 1, 1)
 
 
-def kernel_lift(sim: Simulation, lift: np.ndarray, shift: int) -> None:
+def kernel_lift(sim: Simulation, lift: np.ndarray) -> None:
     s, w, t = sim.state, sim._work, sim._work.tables
-    kernels.lift_bed(s.owner, s.centre, s.kind, s.vdir, s.speed, t.cells, t.ncells, t.extent,
-                     lift, shift, w.order)  # fmt: skip
+    rows = np.empty_like(lift)
+    even_lift(lift, s.rng, rows)
+    lift_bed(s.owner, s.centre, s.kind, s.vdir, s.speed, t.cells, t.ncells, t.extent, rows,
+             w.order)  # fmt: skip
 
 
 def reference_of(sim: Simulation) -> ReferenceLattice:
@@ -29,10 +31,9 @@ def reference_of(sim: Simulation) -> ReferenceLattice:
 def lift_both(sim: Simulation, rng: np.random.Generator, cycle: int) -> ReferenceLattice:
     """A random lift applied to the kernel state and to a reference built from it."""
     lift = rng.integers(0, sim.scenario.container.headroom + 1, sim.width).astype(np.int64)
-    shift = 1 if cycle % 2 == 0 else -1
     ref = reference_of(sim)
-    ref.lift(lift, shift)
-    kernel_lift(sim, lift, shift)
+    ref.lift(lift)
+    kernel_lift(sim, lift)
     return ref
 
 
@@ -69,7 +70,7 @@ def test_kernels_match_the_reference_step_by_step(seed, width, small, friction, 
             kernel_substep(sim)
             assert_same(sim, ref, f"after sub-step {k} of cycle {cycle}")
             checked_collisions += int(np.sum((sim.state.speed > 0) & (sim.state.speed < before)))
-            if np.all(sim.state.vdir == kernels.REST):
+            if np.all(sim.state.vdir == codes.REST):
                 break
     assert checked_collisions > 0, "the comparison must cover rebounds"
 
@@ -90,11 +91,10 @@ def test_full_settle_equals_settling_one_sub_step_at_a_time(seed, fall):
     whole = Simulation(load_scenario(data), seed=seed)
     stepwise = Simulation(load_scenario(data), seed=seed)
     rng = np.random.default_rng(seed)
-    for cycle in range(6):
+    for _ in range(6):
         lift = rng.integers(0, 7, whole.width).astype(np.int64)
-        shift = 1 if cycle % 2 == 0 else -1
         for sim in (whole, stepwise):
-            kernel_lift(sim, lift, shift)
+            kernel_lift(sim, lift)
         dyn = whole.scenario.dynamics
         settle(whole.state, whole._work, dyn, 10**6, dyn.max_substeps)
         for _ in range(dyn.max_substeps):  # everything awake at every sub-step

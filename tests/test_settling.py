@@ -5,8 +5,7 @@ import re
 import numpy as np
 import pytest
 
-from seg_env import Simulation, available_scenarios, load_scenario
-from seg_env.engine import kernels
+from seg_env import Simulation, available_scenarios, codes, load_scenario
 from seg_env.engine.state import settle
 
 
@@ -18,7 +17,7 @@ def step_once(sim: Simulation) -> tuple[int, int, bool]:
 def test_initial_bed_is_at_rest(name):
     sim = Simulation(name, seed=1)
     assert np.all(sim.state.centre[:, 0] >= 0), "every particle placed"
-    assert np.all(sim.state.vdir == kernels.REST)
+    assert np.all(sim.state.vdir == codes.REST)
     before = sim.get_state()
     n, moves, at_rest = step_once(sim)
     assert (n, moves, at_rest) == (1, 0, True)
@@ -80,7 +79,7 @@ def test_explicit_positions_are_placed_then_settle():
     assert centres[0].tolist() == [0, 0] and centres[1].tolist() == [0, 1]
     assert centres[3].tolist() == [3, 8]  # the medium was put on the floor: it stays
     assert centres[2, 0] == 0  # the small one dropped from row 10 to the floor
-    assert np.all(sim.state.vdir == kernels.REST)
+    assert np.all(sim.state.vdir == codes.REST)
 
 
 @pytest.mark.parametrize(

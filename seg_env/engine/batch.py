@@ -9,25 +9,26 @@ from __future__ import annotations
 
 from numba import njit, prange
 
-from seg_env.engine.kernels import tap_cycle
+from seg_env.engine.cycle import tap_cycle
 from seg_env.engine.measures import measure_bed
 
 
 @njit(cache=True, parallel=True)
-def tap_batch(owner, stamp, counters, centre, kind, vdir, speed, rng, cells, ncells, lead,
-              nlead, trail, ntrail, extent, mass, restitution, friction, max_speed, fall_mode,
-              fall_jitter, quiet_substeps, max_substeps, lift, active, move, awake, order,
-              flags, mask, out):  # fmt: skip
+def tap_batch(lift, mask, out, lat, tab, prm, scr):
     """One tapping cycle of every lattice ``i`` with ``mask[i]``, in parallel; ``out[i]`` gets
-    ``(substeps, moves, at_rest, lifted, rows_lost)``."""
+    ``(substeps, moves, at_rest, lifted, rows_lost)``. ``lat`` and ``scr`` hold the batched
+    arrays (leading lattice axis) of :mod:`seg_env.engine.args`."""
+    owner, counters, centre, kind, vdir, speed, rng = lat
+    stamp, active, move, awake, order, flags = scr
     for i in prange(owner.shape[0]):
         if mask[i]:
             n, moves, at_rest, lifted, lost = tap_cycle(
-                owner[i], stamp[i], counters[i], centre[i], kind[i], vdir[i], speed[i], rng[i],
-                cells, ncells, lead, nlead, trail, ntrail, extent, mass, restitution, friction,
-                max_speed, fall_mode, fall_jitter, quiet_substeps, max_substeps, lift[i],
-                active[i], move[i], awake[i], order[i], flags[i],
-            )  # fmt: skip
+                lift[i],
+                (owner[i], counters[i], centre[i], kind[i], vdir[i], speed[i], rng[i]),
+                tab,
+                prm,
+                (stamp[i], active[i], move[i], awake[i], order[i], flags[i]),
+            )
             out[i, 0] = n
             out[i, 1] = moves
             out[i, 2] = 1 if at_rest else 0

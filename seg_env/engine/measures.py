@@ -11,6 +11,8 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
+from seg_env.codes import SMALL
+
 
 @njit(cache=True)
 def measure_bed(owner, centre, species, zone_of_column, n_zones, n_bands, bin_size,
@@ -142,7 +144,7 @@ class BedMeter:
             bin_intruder=np.zeros(n_bins, np.int64),
             bin_particles=np.zeros(n_bins, np.int64),
         )
-        self.small = self.species == 1
+        self.small = self.species == SMALL
         self.intruders = np.flatnonzero(~self.small)
 
     def measure(self, owner: np.ndarray, centre: np.ndarray) -> BedMeasures:

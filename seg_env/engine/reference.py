@@ -1,7 +1,9 @@
-"""A slow, obvious pure-Python version of the sub-step and the lift, for testing the kernels.
+"""A slow, obvious pure-Python version of the sub-steps, the support rule and the lift, for
+testing the kernels.
 
-It keeps each particle as a set of cells, computes disks and moves from the lattice geometry
-directly (no lookup tables), and draws from the same SplitMix64 stream in the same order.
+It keeps each particle as a set of cells, computes disks, moves and contacts from the lattice
+geometry directly (no lookup tables), and draws from the same SplitMix64 stream in the same
+order.
 """
 
 from __future__ import annotations
@@ -12,12 +14,12 @@ import math
 
 import numpy as np
 
+from seg_env.codes import DOWN2, FALL, REST, SE, SW, VOID, WALL, E, W
 from seg_env.engine.rng import PyStream
 from seg_env.engine.state import LatticeState
 from seg_env.lattice import AXIAL_STEPS, disk_axial, translate
 
-VOID, WALL = -1, -2
-E, NE, NW, W, SW, SE, REST, FALL = range(8)
+STAY = -1
 
 
 class ReferenceLattice:
@@ -64,6 +66,42 @@ class ReferenceLattice:
     def free(self, p: int, d: int) -> bool:
         return all(self.blocked_by(c) == VOID for c in self.entered(p, d))
 
+    def x2(self, cell: tuple[int, int]) -> int:
+        """Twice the physical x of a cell."""
+        return 2 * cell[1] + (cell[0] & 1)
+
+    def rest_step(self, p: int, now: int) -> int:
+        """STAY, FALL or a roll E / W: held on both sides of the centre line by the cells
+        below the centre row that an SW or SE step enters."""
+        row = self.centre[p][0]
+        x0 = self.x2(self.centre[p])
+        below = {c for d in (SW, SE) for c in self.entered(p, d) if c[0] < row}
+        held = [self.x2(c) - x0 for c in below if self.blocked_by(c) != VOID]
+        if any(x < 0 for x in held) and any(x > 0 for x in held):
+            return STAY
+        if self.free(p, SW) or self.free(p, SE):
+            return FALL
+        if len(disk_axial(self.r2[self.kind[p]])) == 1:
+            return STAY  # (a single cell held on both sides is caught above)
+        if any(x < 0 for x in held):
+            sides = [E]
+        elif any(x > 0 for x in held):
+            sides = [W]
+        else:
+            sides = [E, W] if (now + p) % 2 == 0 else [W, E]
+        return next((d for d in sides if self.free(p, d)), STAY)
+
+    def start(self, p: int, step: int) -> None:
+        self.vdir[p], self.speed[p] = step, (0 if step == FALL else 1)
+
+    def can_drop(self, p: int) -> bool:
+        """Two rows straight down: new cells VOID, the cells of the SW and SE steps it passes
+        VOID or wall, and not through the floor."""
+        if self.lowest(p) < 2:
+            return False
+        passed = self.entered(p, SW) | self.entered(p, SE)
+        return self.free(p, DOWN2) and all(self.blocked_by(c) in (VOID, WALL) for c in passed)
+
     # rules ----------------------------------------------------------------------------------
     def rebound(self, ideal: float) -> int:
         t = ideal % 6.0
@@ -108,9 +146,10 @@ class ReferenceLattice:
             if self.centre[p][0] < 0:
                 continue
             if self.vdir[p] == REST:
-                if not self.free(p, SW) and not self.free(p, SE):
+                step = self.rest_step(p, self.counters[1])
+                if step == STAY:
                     continue
-                self.vdir[p], self.speed[p] = FALL, 0
+                self.start(p, step)
             active.append(p)
         for i in range(len(active) - 1, 0, -1):
             j = self.stream.rand_below(i + 1)
@@ -142,13 +181,28 @@ class ReferenceLattice:
         self.counters[2] += 1
         return len(active), len(moves)
 
+    def fall_step(self, p: int, fall_jitter: float) -> int:
+        """The rigid fall's move of a FALL particle, or -1 when it has landed."""
+        sw, se = self.free(p, SW), self.free(p, SE)
+        if self.can_drop(p):
+            if fall_jitter > 0 and (fall_jitter >= 1 or self.stream.rand_unit() < fall_jitter):
+                if self.stream.rand_below(2) == 0:
+                    return SW if sw else DOWN2
+                return SE if se else DOWN2
+            return DOWN2
+        if sw and se:
+            return SW if self.stream.rand_below(2) == 0 else SE
+        if sw or se:
+            return SW if sw else SE
+        return -1
+
     def substep_rigid(self, fall_jitter: float) -> tuple[int, int]:
         """The ``rigid`` fall: one at a time, lowest first, from a queue keyed by (pass, lowest
         row, order of queueing); a move queues the particles beside the cells it left."""
         self.counters[1] += 1
         now = self.counters[1]
         candidates = [p for p in range(len(self.centre)) if self.centre[p][0] >= 0 and (
-            self.vdir[p] != REST or self.free(p, SW) or self.free(p, SE))]  # fmt: skip
+            self.vdir[p] != REST or self.rest_step(p, now) != STAY)]  # fmt: skip
         if not candidates:
             self.counters[2] += 1
             return 0, 0
@@ -172,24 +226,15 @@ class ReferenceLattice:
             queued.discard(p)
             if p not in visited:
                 visited.append(p)
-            sw, se = self.free(p, SW), self.free(p, SE)
             if self.vdir[p] == REST:
-                if not sw and not se:
+                go = self.rest_step(p, now)
+                if go == STAY:
                     continue
-                self.vdir[p], self.speed[p] = FALL, 0
+                self.start(p, go)
             d = self.vdir[p]
             if d == FALL:
-                if sw and se:
-                    jitter = fall_jitter > 0 and (
-                        fall_jitter >= 1 or self.stream.rand_unit() < fall_jitter
-                    )
-                    if jitter:
-                        step = SW if self.stream.rand_below(2) == 0 else SE
-                    else:
-                        step = SW if now % 2 == 0 else SE
-                elif sw or se:
-                    step = SW if sw else SE
-                else:
+                step = self.fall_step(p, fall_jitter)
+                if step < 0:
                     continue
             elif self.free(p, d):
                 step = d
@@ -224,22 +269,29 @@ class ReferenceLattice:
         self.centre[p] = self.stepped(self.centre[p], step)
         for c in self.cells_at(p, self.centre[p]):
             self.occupant[c] = p
-        if self.vdir[p] in (FALL, SW, SE):
+        if step == DOWN2:
+            self.speed[p] = min(self.speed[p] + 2, self.max_speed)
+        elif self.vdir[p] in (FALL, SW, SE):
             self.speed[p] = min(self.speed[p] + 1, self.max_speed)
         else:
             self.speed[p] -= 1
             if self.speed[p] <= 0:
                 self.vdir[p], self.speed[p] = FALL, 0
 
-    def lift(self, lift: np.ndarray, shift: int) -> None:
-        """Lift from the top down (lowest row, highest first; ties by id), cut back to fit."""
+    def lift(self, lift: np.ndarray) -> None:
+        """Every lift made even, ``2 * floor(L / 2 + u)`` with one draw ``u`` when some lift is
+        odd; then from the top down (lowest row, highest first; ties by id), each particle
+        raised straight up, cut back two rows at a time to fit."""
+        lift = [int(v) for v in lift]
+        if any(v % 2 for v in lift):
+            u = self.stream.rand_unit()
+            lift = [2 * math.floor(v / 2.0 + u) for v in lift]
         placed = [p for p in range(len(self.centre)) if self.centre[p][0] >= 0]
-        lowest = {p: min(r for r, _ in self.cells_at(p, self.centre[p])) for p in placed}
+        lowest = {p: self.lowest(p) for p in placed}
         for p in sorted(placed, key=lambda q: (-lowest[q], q)):
-            want = int(lift[self.centre[p][1] - 1])
-            for rows in range(want, 0, -1):
-                a = -(rows // 2) if rows % 2 == 0 else (shift - rows) // 2
-                target = translate(self.centre[p][0], self.centre[p][1], a, rows)
+            want = lift[self.centre[p][1] - 1]
+            for rows in range(want, 0, -2):
+                target = translate(self.centre[p][0], self.centre[p][1], -(rows // 2), rows)
                 cells = self.cells_at(p, target)
                 if any(r >= self.height for r, _ in cells):
                     continue

@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from seg_env.engine import kernels
+from seg_env.codes import SPECIES_WALL, WALL
 from seg_env.engine.state import STATE_FIELDS, LatticeState, initial_lattice, tap
 from seg_env.scenario import Scenario, load_scenario
 
@@ -107,7 +107,7 @@ class Simulation:
         """
         owner = self._state.owner
         species = np.where(owner >= 0, self._particle_species[np.maximum(owner, 0)], 0)
-        species = np.where(owner == kernels.WALL, -1, species).astype(np.int16)
+        species = np.where(owner == WALL, SPECIES_WALL, species).astype(np.int16)
         return {
             "species": species,
             "particle_id": np.where(owner >= 0, owner, -1).astype(np.int32),

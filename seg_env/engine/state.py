@@ -13,10 +13,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from seg_env.engine import kernels
+from seg_env.codes import BUILTIN_SPECIES, FALL, REST, VOID, WALL
+from seg_env.engine.args import kernel_args
+from seg_env.engine.cycle import settle as settle_kernel
+from seg_env.engine.cycle import tap_cycle
+from seg_env.engine.pour import pour
 from seg_env.engine.rng import PyStream, seed_stream
 from seg_env.engine.templates import ShapeTables, shape_tables
-from seg_env.scenario import BUILTIN_SPECIES, Dynamics, Scenario
+from seg_env.scenario import Dynamics, Scenario
 
 STATE_FIELDS = {  # name -> dtype of the arrays that make up a lattice's exact state
     "owner": np.int32,
@@ -56,11 +60,11 @@ def species_r2(scenario: Scenario) -> tuple[int, ...]:
 def empty_lattice(scenario: Scenario, seed: int) -> LatticeState:
     """The walled, empty container with every particle listed but not yet placed."""
     box = scenario.container
-    owner = np.full((box.height + box.headroom + 2, box.width + 2), kernels.VOID, np.int32)
-    owner[0, :] = kernels.WALL
-    owner[-1, :] = kernels.WALL
-    owner[:, 0] = kernels.WALL
-    owner[:, -1] = kernels.WALL
+    owner = np.full((box.height + box.headroom + 2, box.width + 2), VOID, np.int32)
+    owner[0, :] = WALL
+    owner[-1, :] = WALL
+    owner[:, 0] = WALL
+    owner[:, -1] = WALL
     kind = np.concatenate(
         [np.full(g.count, g.species_id - 1, np.int32) for g in scenario.particles]
     )
@@ -69,7 +73,7 @@ def empty_lattice(scenario: Scenario, seed: int) -> LatticeState:
         owner=owner,
         centre=np.full((n, 2), -1, np.int32),
         kind=kind,
-        vdir=np.full(n, kernels.REST, np.int32),
+        vdir=np.full(n, REST, np.int32),
         speed=np.zeros(n, np.int32),
         rng=seed_stream(seed),
         counters=np.zeros(3, np.int64),
@@ -104,11 +108,11 @@ def place(state: LatticeState, tables: ShapeTables, p: int, row: int, col: int, 
     h, w = state.owner.shape
     if rows.min() < 1 or rows.max() > h - 2 or cols.min() < 1 or cols.max() > w - 2:
         raise ValueError(f"{what}: got {(row - 1, col - 1)}, expected a centre inside the box")
-    if np.any(state.owner[rows, cols] != kernels.VOID):
+    if np.any(state.owner[rows, cols] != VOID):
         raise ValueError(f"{what}: got {(row - 1, col - 1)}, expected a free place (overlap)")
     state.owner[rows, cols] = p
     state.centre[p] = (row, col)
-    state.vdir[p] = kernels.FALL
+    state.vdir[p] = FALL
     state.speed[p] = 0
 
 
@@ -144,37 +148,21 @@ def floor_positions(scenario: Scenario, tables: ShapeTables, kinds: list[int]) -
     return positions
 
 
-def fall_mode(dyn: Dynamics) -> int:
-    """The kernels' code for ``dynamics.fall``."""
-    return kernels.FALL_RIGID if dyn.fall == "rigid" else kernels.FALL_SYNCHRONOUS
-
-
 def settle(
     state: LatticeState, work: Workspace, dyn: Dynamics, quiet_substeps: int, max_substeps: int
 ) -> tuple[int, int, bool]:
-    """Sub-steps until the bed rests (see :func:`kernels.settle`): (sub-steps, moves, at rest)."""
-    t = work.tables
-    n, moves, at_rest = kernels.settle(
-        state.owner, work.stamp, state.counters, state.centre, state.kind, state.vdir,
-        state.speed, state.rng, t.cells, t.ncells, t.lead, t.nlead, t.trail, t.ntrail, t.extent,
-        t.mass, dyn.restitution, dyn.friction, dyn.max_speed, fall_mode(dyn), dyn.fall_jitter,
-        quiet_substeps, max_substeps, work.active, work.move, work.awake, work.flags,
-    )  # fmt: skip
+    """Sub-steps until the bed rests (see :func:`cycle.settle`): (sub-steps, moves, at rest)."""
+    n, moves, at_rest = settle_kernel(
+        quiet_substeps, max_substeps, *kernel_args(state, work, work.tables, dyn)
+    )
     return int(n), int(moves), bool(at_rest)
 
 
 def tap(
     state: LatticeState, work: Workspace, dyn: Dynamics, lift: np.ndarray
 ) -> tuple[int, int, bool, int, int]:
-    """One cycle (see :func:`kernels.tap_cycle`): (sub-steps, moves, at rest, lifted, rows lost)."""
-    t = work.tables
-    n, moves, at_rest, lifted, lost = kernels.tap_cycle(
-        state.owner, work.stamp, state.counters, state.centre, state.kind, state.vdir,
-        state.speed, state.rng, t.cells, t.ncells, t.lead, t.nlead, t.trail, t.ntrail, t.extent,
-        t.mass, dyn.restitution, dyn.friction, dyn.max_speed, fall_mode(dyn), dyn.fall_jitter,
-        dyn.quiet_substeps, dyn.max_substeps, lift, work.active, work.move, work.awake,
-        work.order, work.flags,
-    )  # fmt: skip
+    """One cycle (see :func:`cycle.tap_cycle`): (sub-steps, moves, at rest, lifted, rows lost)."""
+    n, moves, at_rest, lifted, lost = tap_cycle(lift, *kernel_args(state, work, work.tables, dyn))
     return int(n), int(moves), bool(at_rest), int(lifted), int(lost)
 
 
@@ -183,16 +171,11 @@ def _settle(state: LatticeState, work: Workspace, scenario: Scenario, cap: int) 
 
 
 def _pour(state: LatticeState, work: Workspace, scenario: Scenario, queue: np.ndarray) -> None:
-    t = work.tables
-    dyn = scenario.dynamics
     init = scenario.initial
     top_row = state.owner.shape[0] - 2
-    _, placed = kernels.pour(
-        state.owner, work.stamp, state.counters, state.centre, state.kind, state.vdir,
-        state.speed, state.rng, t.cells, t.ncells, t.lead, t.nlead, t.trail, t.ntrail, t.extent,
-        t.mass, dyn.restitution, dyn.friction, dyn.max_speed, fall_mode(dyn), dyn.fall_jitter,
+    _, placed = pour(
         queue.astype(np.int32), init.pour_rate, top_row, scenario.container.width,
-        init.max_substeps, work.active, work.move, work.awake, work.flags,
+        init.max_substeps, *kernel_args(state, work, work.tables, scenario.dynamics),
     )  # fmt: skip
     if placed < queue.shape[0]:
         raise ValueError(

@@ -1,3 +1,6 @@
+# FROZEN COPY, for `make bench` only: the engine kernels as of the end of round 1 (commit
+# 84f4653), before the rules of issue 11. benchmarks/engine.py times today's default fall
+# against this one on the same scene. Not imported by seg_env; not to be edited.
 """Numba kernels of one lattice: the sub-step (fall, move, collide), the settle loop, the lift
 and the pour. Plain functions over arrays, so a ``prange`` loop over lattices can call them.
 

@@ -1,0 +1,139 @@
+"""The uniform-lift control: a uniform lift moves the whole container up and back down, so it
+must not shape the bed (docs/model.md, Lift; ``seg-env reproduce controls``).
+
+Each run lifts every column by the same h for a number of cycles from the scenario's initial
+bed and measures, between the first and the last bed:
+
+- ``heap``: the growth of :func:`seg_env.metrics.centre_over_edges`, rows;
+- ``centre_dz`` / ``wall_dz``: :func:`seg_env.metrics.band_displacement` of the middle third
+  of the columns and of the ``WALL_COLUMNS`` columns by each wall (their mean), rows: a
+  convection roll raises the one and sinks the other;
+- ``drift``: the intruders' mean sideways displacement, columns (NaN without intruders);
+- ``left_minus_right``: the mean surface of the left third minus the right third, rows;
+- ``intruder_split``: the intruders' share left of the middle minus the share right of it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+
+import numpy as np
+
+from seg_env import metrics
+from seg_env.engine import Simulation
+from seg_env.scenario import Scenario, load_scenario
+
+WALL_COLUMNS = 5  # the wall band of the tracers
+CONTROL_SCENARIOS = ("fig14_medium", "pile_small")
+CONTROL_AMPLITUDES = (1, 2, 3, 4, 5)
+
+
+@dataclass(frozen=True)
+class ControlRun:
+    """What one uniform-lift run did to its bed (see the module docstring)."""
+
+    heap: float
+    centre_dz: float
+    wall_dz: float
+    drift: float
+    left_minus_right: float
+    intruder_split: float
+
+
+def control_run(scenario: Scenario | str, amplitude: int, seed: int, cycles: int) -> ControlRun:
+    """``cycles`` cycles of a uniform lift of ``amplitude`` rows on ``scenario``'s bed."""
+    scenario = load_scenario(scenario)
+    sim = Simulation(scenario, seed=seed)
+    width = sim.width
+    before = sim.snapshot()
+    sim.run(cycles, np.full(width, amplitude, np.int64))
+    after = sim.snapshot()
+    third = width // 3
+    centre, left_wall, right_wall = metrics.band_displacement(
+        before, after, [(third, width - third), (0, WALL_COLUMNS), (width - WALL_COLUMNS, width)]
+    )
+    intruders = metrics.intruder_ids(before)
+    x0 = metrics.physical_x(before["particle_centre"][intruders])
+    x1 = metrics.physical_x(after["particle_centre"][intruders])
+    middle = (width + 1.5) / 2.0  # between the first inner cell (x = 1) and the last (W + 1/2)
+    split = float(np.mean(x1 < middle) - np.mean(x1 > middle)) if intruders.size else math.nan
+    surface = metrics.surface_height(after).astype(float)
+    return ControlRun(
+        heap=metrics.centre_over_edges(after) - metrics.centre_over_edges(before),
+        centre_dz=float(centre),
+        wall_dz=float((left_wall + right_wall) / 2.0),
+        drift=float(np.mean(x1 - x0)) if intruders.size else math.nan,
+        left_minus_right=float(surface[:third].mean() - surface[-third:].mean()),
+        intruder_split=split,
+    )
+
+
+@dataclass(frozen=True)
+class ControlSummary:
+    """Means and standard errors over the seeds of one scenario and amplitude."""
+
+    scenario: str
+    amplitude: int
+    seeds: int
+    mean: ControlRun
+    stderr: ControlRun
+
+    def roll(self) -> float:
+        """Centre minus wall tracer displacement, rows (a roll up the middle is positive)."""
+        return self.mean.centre_dz - self.mean.wall_dz
+
+
+def summarise(name: str, amplitude: int, runs: list[ControlRun]) -> ControlSummary:
+    """Mean and standard error of every measure over ``runs`` (NaN measures left out)."""
+    values = np.array([[getattr(r, f.name) for f in fields(ControlRun)] for r in runs])
+    mean = np.full(values.shape[1], np.nan)
+    err = np.full(values.shape[1], np.nan)
+    for j in range(values.shape[1]):
+        col = values[:, j][np.isfinite(values[:, j])]
+        if col.size:
+            mean[j] = col.mean()
+            err[j] = col.std(ddof=1) / math.sqrt(col.size) if col.size > 1 else math.nan
+    return ControlSummary(name, amplitude, len(runs), ControlRun(*mean), ControlRun(*err))
+
+
+def control_summary(name: str, amplitude: int, seeds: range, cycles: int) -> ControlSummary:
+    """:func:`control_run` over ``seeds``, summarised."""
+    scenario = load_scenario(name)
+    return summarise(name, amplitude, [control_run(scenario, amplitude, s, cycles) for s in seeds])
+
+
+def within(value: float, stderr: float, k: float = 2.0) -> bool:
+    """|value| within ``k`` standard errors of zero (a zero error asks for exactly zero)."""
+    if math.isnan(value):
+        return True
+    return abs(value) <= k * (0.0 if math.isnan(stderr) else stderr)
+
+
+def control_markdown(summaries: list[ControlSummary], cycles: int, seeds: range) -> str:
+    """The control table of docs/reproduction.md."""
+    lines = ["## Control: a uniform lift shapes nothing", "",
+             f"Every column lifted by the same h for {cycles} cycles from the initial bed, test "
+             f"seeds {seeds.start}..{seeds.stop - 1} ({len(seeds)}); means over the seeds ± "
+             "standard error. Heap: growth of the middle third's surface over the outer "
+             "thirds'. Centre / wall: mean vertical displacement of the mass that started in the "
+             f"middle third / the {WALL_COLUMNS} columns by each wall (`band_displacement`). "
+             "Drift: the intruders' mean sideways displacement. Left − right: the left third's "
+             "mean surface minus the right third's; split: the intruders' share left of the "
+             "middle minus right of it. The targets (issue 11): heap ≤ 1 row, |centre − wall| ≤ "
+             "1 row, |drift| ≤ 1 column, left − right and split within 2 standard errors of 0.",
+             "",
+             "| scenario | h | heap | centre | wall | drift | left − right | split |",
+             "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]  # fmt: skip
+
+    def cell(m: float, e: float, unit: str = "") -> str:
+        return "—" if math.isnan(m) else f"{m:+.2f} ± {e:.2f}{unit}"
+
+    for s in summaries:
+        m, e = s.mean, s.stderr
+        lines.append(f"| `{s.scenario}` | {s.amplitude} | {cell(m.heap, e.heap)} | "
+                     f"{cell(m.centre_dz, e.centre_dz)} | {cell(m.wall_dz, e.wall_dz)} | "
+                     f"{cell(m.drift, e.drift)} | "
+                     f"{cell(m.left_minus_right, e.left_minus_right)} | "
+                     f"{cell(m.intruder_split, e.intruder_split)} |")  # fmt: skip
+    return "\n".join(lines + [""])

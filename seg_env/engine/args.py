@@ -1,0 +1,60 @@
+"""The one adapter between the Python objects and the kernels' argument blocks.
+
+Every kernel (:mod:`seg_env.engine.cycle`, :mod:`~seg_env.engine.pour`,
+:mod:`~seg_env.engine.batch`) takes four tuples, built here and nowhere else:
+
+- ``lat``: the lattice's state arrays, ``LATTICE_FIELDS`` (:mod:`seg_env.engine.state`);
+- ``tab``: the shape tables (:meth:`ShapeTables.arrays`);
+- ``prm``: the rule parameters of :class:`~seg_env.scenario.Dynamics`, ``PARAMETER_FIELDS``;
+- ``scr``: the scratch arrays, ``SCRATCH_FIELDS``.
+
+For a batch (the native vector env) the state and scratch arrays carry a leading lattice axis;
+the order is the same.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+
+from seg_env.codes import FALL_RIGID, FALL_SYNCHRONOUS
+from seg_env.engine.templates import ShapeTables
+from seg_env.scenario import Dynamics
+
+LATTICE_FIELDS = ("owner", "counters", "centre", "kind", "vdir", "speed", "rng")
+SCRATCH_FIELDS = ("stamp", "active", "move", "awake", "order", "flags")
+PARAMETER_FIELDS = ("restitution", "friction", "max_speed", "fall", "fall_jitter",
+                    "quiet_substeps", "max_substeps")  # fmt: skip
+
+
+def fall_code(dyn: Dynamics) -> int:
+    """The kernels' code for ``dynamics.fall``."""
+    return FALL_RIGID if dyn.fall == "rigid" else FALL_SYNCHRONOUS
+
+
+def parameters(dyn: Dynamics) -> tuple:
+    """``prm``: the rule parameters, typed as the kernels read them."""
+    return (float(dyn.restitution), float(dyn.friction), int(dyn.max_speed), fall_code(dyn),
+            float(dyn.fall_jitter), int(dyn.quiet_substeps), int(dyn.max_substeps))  # fmt: skip
+
+
+def lattice_block(arrays: Mapping[str, np.ndarray] | object) -> tuple[np.ndarray, ...]:
+    """``lat`` from a mapping of the state arrays or an object with them as attributes."""
+    return _block(arrays, LATTICE_FIELDS)
+
+
+def scratch_block(arrays: Mapping[str, np.ndarray] | object) -> tuple[np.ndarray, ...]:
+    """``scr`` from a mapping of the scratch arrays or an object with them as attributes."""
+    return _block(arrays, SCRATCH_FIELDS)
+
+
+def kernel_args(state: object, scratch: object, tables: ShapeTables, dyn: Dynamics) -> tuple:
+    """``(lat, tab, prm, scr)``, the blocks every kernel takes after its own arguments."""
+    return lattice_block(state), tables.arrays(), parameters(dyn), scratch_block(scratch)
+
+
+def _block(arrays: Mapping[str, np.ndarray] | object, fields: tuple[str, ...]) -> tuple:
+    if isinstance(arrays, Mapping):
+        return tuple(arrays[f] for f in fields)
+    return tuple(getattr(arrays, f) for f in fields)

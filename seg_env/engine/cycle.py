@@ -1,0 +1,69 @@
+"""The tapping cycle: the lift, then sub-steps of the fall until the bed rests."""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from seg_env.codes import FALL_RIGID
+from seg_env.engine.fall import substep, substep_rigid
+from seg_env.engine.lift import even_lift, lift_bed
+
+
+@njit(cache=True, inline="always")
+def substep_any(lat, tab, prm, scr, now, heads, tails, woken):
+    """One sub-step of the update that ``prm``'s fall mode names."""
+    if prm[3] == FALL_RIGID:
+        return substep_rigid(lat, tab, prm, scr, now, heads, tails, woken)
+    return substep(lat, tab, prm, scr, now)
+
+
+@njit(cache=True)
+def settle(quiet_substeps, max_substeps, lat, tab, prm, scr):
+    """Sub-steps until no particle is active (at rest: absorbing), ``quiet_substeps`` sub-steps
+    in a row move nothing, or ``max_substeps`` is reached; returns
+    ``(substeps, moves, at_rest)``."""
+    owner = lat[0]
+    counters = lat[1]
+    awake = scr[3]
+    quiet = 0
+    moves = 0
+    n = 0
+    at_rest = False
+    awake[:] = 1  # the lift (or a new state) may have changed any support
+    heads = np.full((2, owner.shape[0]), -1, np.int32)  # rigid fall: queues by lowest row
+    tails = np.full((2, owner.shape[0]), -1, np.int32)
+    woken = np.empty(6 * tab[4].shape[3], np.int32)
+    while n < max_substeps:
+        counters[1] += 1
+        n_active, n_moved = substep_any(lat, tab, prm, scr, counters[1], heads, tails, woken)
+        n += 1
+        moves += n_moved
+        if n_active == 0:
+            at_rest = True
+            break
+        if n_moved == 0:
+            quiet += 1
+            if quiet >= quiet_substeps:
+                break
+        else:
+            quiet = 0
+    counters[2] += n
+    return n, moves, at_rest
+
+
+@njit(cache=True)
+def tap_cycle(lift, lat, tab, prm, scr):
+    """One tapping cycle: the lift made even (:func:`even_lift`, one draw when some lift is
+    odd), :func:`lift_bed`, then :func:`settle`; counts the cycle. Returns
+    ``(substeps, moves, at_rest, lifted, rows_lost)``."""
+    owner, counters, centre, kind, vdir, speed, rng = lat
+    cells, ncells = tab[0], tab[1]
+    extent = tab[6]
+    rows = np.empty_like(lift)
+    even_lift(lift, rng, rows)
+    lifted, rows_lost = lift_bed(owner, centre, kind, vdir, speed, cells, ncells, extent, rows,
+                                 scr[4])  # fmt: skip
+    n, moves, at_rest = settle(prm[5], prm[6], lat, tab, prm, scr)
+    counters[0] += 1
+    return n, moves, at_rest, lifted, rows_lost

@@ -1,0 +1,331 @@
+"""The fall: one sub-step of either update (``dynamics.fall``), over the argument blocks of
+:mod:`seg_env.engine.args` (``lat``: the lattice's state, ``tab``: shape tables, ``prm``: rule
+parameters, ``scr``: scratch).
+
+- :func:`substep_rigid`, the default: particles move one at a time, lowest first, into cells
+  free at that moment; straight down is a drop of two rows (a vertical lattice vector).
+- :func:`substep`, the paper's synchronous update: moves claim cells vacant at the start of
+  the sub-step; straight down is a random SW or SE step.
+"""
+
+from __future__ import annotations
+
+from numba import njit
+
+from seg_env.codes import DOWN2, FALL, REST, SE, SW, VOID
+from seg_env.engine.rng import rand_below, rand_unit
+from seg_env.engine.steps import (
+    STAY,
+    after_move,
+    collide,
+    collide_single,
+    drop_free,
+    edge_unclaimed,
+    edge_vacant,
+    move_now,
+    neighbour,
+    rest_step,
+    start_moving,
+    wake_around,
+)
+
+MOVED, PENDING, VISITED, MARKED = 1, 2, 4, 8  # bits of ``flags`` in the rigid sub-step
+
+
+@njit(cache=True, inline="always")
+def shuffled_candidates(lat, tab, scr, now, start):
+    """Gather into ``active`` the awake particles (in id order) that move or would leave rest
+    (:func:`rest_step`), clear the flag of the resting ones that stay, shuffle; returns how
+    many. ``start``: set a leaving particle going here (the synchronous update)."""
+    owner, counters, centre, kind, vdir, speed, rng = lat
+    cells, ncells, lead, nlead, trail, ntrail, extent, mass, contact, ncontact, side = tab
+    stamp, active, move, awake, order, flags = scr
+    n_awake = 0
+    for p in range(centre.shape[0]):  # branch-free gather of the awake ids, in id order
+        active[n_awake] = p
+        n_awake += awake[p]
+    n = 0
+    for i in range(n_awake):
+        p = active[i]
+        r = centre[p, 0]
+        if r < 0:
+            awake[p] = 0
+            continue
+        if vdir[p] == REST:
+            step = rest_step(owner, p, r, centre[p, 1], r & 1, kind[p], now, ncells, lead, nlead,
+                             contact, ncontact, side)  # fmt: skip
+            if step == STAY:
+                awake[p] = 0
+                continue
+            if start:
+                start_moving(vdir, speed, p, step)
+        active[n] = p
+        n += 1
+    for i in range(n - 1, 0, -1):
+        j = rand_below(rng, i + 1)
+        tmp = active[i]
+        active[i] = active[j]
+        active[j] = tmp
+    return n
+
+
+@njit(cache=True)
+def substep(lat, tab, prm, scr, now):
+    """One synchronous sub-step (the paper's update); returns ``(n_active, n_moved)``.
+
+    1. The awake particles that move, or leave rest (:func:`rest_step`), are *active*.
+    2. They are shuffled (this order breaks conflicts: each contender wins with equal chance).
+    3. In that order each picks its move; a move is possible when every cell it enters was
+       vacant at the start of the sub-step, and won when none was claimed earlier in this
+       sub-step. A blocked move is a collision; a lost conflict leaves the particle as it was.
+       FALL picks SW or SE at random when both are possible.
+    4. All won moves are applied, with the speed rule (:func:`after_move`).
+    """
+    owner, counters, centre, kind, vdir, speed, rng = lat
+    cells, ncells, lead, nlead, trail, ntrail, extent, mass, contact, ncontact, side = tab
+    restitution, friction, max_speed, fall_mode, fall_jitter, quiet_substeps, max_substeps = prm
+    stamp, active, move, awake, order, flags = scr
+    n_active = shuffled_candidates(lat, tab, scr, now, True)
+    for i in range(n_active):
+        p = active[i]
+        move[i] = -1
+        r = centre[p, 0]
+        c = centre[p, 1]
+        par = r & 1
+        t = kind[p]
+        d = vdir[p]
+        single = ncells[t] == 1
+        if d == FALL:
+            if single:
+                free_sw = owner[r - 1, c - 1 + par] == VOID
+                free_se = owner[r - 1, c + par] == VOID
+            else:
+                free_sw = edge_vacant(owner, r, c, par, t, SW, lead, nlead)
+                free_se = edge_vacant(owner, r, c, par, t, SE, lead, nlead)
+            if free_sw and free_se:
+                step = SW if rand_below(rng, 2) == 0 else SE
+            elif free_sw:
+                step = SW
+            elif free_se:
+                step = SE
+            elif speed[p] == 0:  # blocked before it fell: at rest (what collide gives)
+                vdir[p] = REST
+                continue
+            elif single:
+                collide_single(p, d, owner, centre, kind, vdir, speed, rng, mass, restitution,
+                               friction)  # fmt: skip
+                continue
+            else:
+                collide(p, d, owner, centre, kind, vdir, speed, rng, lead, nlead, ncells, mass,
+                        restitution, friction)  # fmt: skip
+                continue
+        elif edge_vacant(owner, r, c, par, t, d, lead, nlead):
+            step = d
+        elif single:
+            collide_single(p, d, owner, centre, kind, vdir, speed, rng, mass, restitution,
+                           friction)  # fmt: skip
+            continue
+        else:
+            collide(p, d, owner, centre, kind, vdir, speed, rng, lead, nlead, ncells, mass,
+                    restitution, friction)  # fmt: skip
+            continue
+        if edge_unclaimed(stamp, now, r, c, par, t, step, lead, nlead):
+            for k in range(nlead[t, par, step]):
+                stamp[r + lead[t, par, step, k, 0], c + lead[t, par, step, k, 1]] = now
+            move[i] = step
+    n_moved = 0
+    for i in range(n_active):
+        step = move[i]
+        if step < 0:
+            continue
+        p = active[i]
+        r = centre[p, 0]
+        c = centre[p, 1]
+        par = r & 1
+        t = kind[p]
+        for k in range(ntrail[t, par, step]):
+            vr = r + trail[t, par, step, k, 0]
+            vc = c + trail[t, par, step, k, 1]
+            owner[vr, vc] = VOID
+            wake_around(owner, ncells, kind, awake, vr, vc)
+        move_now(p, step, owner, centre, kind, vdir, speed, lead, nlead, trail, ntrail,
+                 max_speed)  # fmt: skip
+        n_moved += 1
+    return n_active, n_moved
+
+
+@njit(cache=True, inline="always")
+def fall_step(owner, r, c, par, t, single, lead, nlead, extent, fall_jitter, rng):
+    """The move of a FALL particle in the rigid fall, or -1 when it has landed.
+
+    Straight down (DOWN2) when its way is open, except that with probability ``fall_jitter``
+    it takes an SW or SE step at random instead (straight down if that side is blocked). With
+    the drop blocked: the one free diagonal, or either at random when both are free (a grain
+    landing on the top of another)."""
+    if single:
+        free_sw = owner[r - 1, c - 1 + par] == VOID
+        free_se = owner[r - 1, c + par] == VOID
+    else:
+        free_sw = edge_vacant(owner, r, c, par, t, SW, lead, nlead)
+        free_se = edge_vacant(owner, r, c, par, t, SE, lead, nlead)
+    if drop_free(owner, r, c, par, t, extent, lead, nlead):
+        if fall_jitter > 0.0 and (fall_jitter >= 1.0 or rand_unit(rng) < fall_jitter):
+            if rand_below(rng, 2) == 0:
+                return SW if free_sw else DOWN2
+            return SE if free_se else DOWN2
+        return DOWN2
+    if free_sw and free_se:
+        return SW if rand_below(rng, 2) == 0 else SE
+    if free_sw:
+        return SW
+    if free_se:
+        return SE
+    return -1
+
+
+@njit(cache=True)
+def substep_rigid(lat, tab, prm, scr, now, heads, tails, woken):
+    """The ``rigid`` fall (the default; a documented departure): returns
+    ``(n_active, n_moved)``.
+
+    1. Candidates (:func:`shuffled_candidates`): the awake particles that move or leave rest,
+       shuffled. None: the bed is at rest and nothing is drawn.
+    2. They are queued by lowest row, in the shuffled order.
+    3. Rows are taken lowest first, each queue first in, first out. A particle moves at most
+       once per sub-step, into cells free at that moment (:func:`fall_step` for FALL). When it
+       moves, the particles on the neighbours of the cells it left (not moved, not queued) are
+       queued in id order: at or above the current row in this pass, below it in the next.
+       Passes repeat while a queue is left.
+    4. Collisions, in the order the particles were first taken, for those that did not move.
+
+    ``flags``, ``heads``/``tails`` ((2, H), all -1 between sub-steps), ``move`` (the queue
+    links) and ``woken`` are scratch; ``awake`` is left marking every particle that moved or
+    collided. The queues are linked lists written out here: a helper handed arrays pays
+    numba's reference counting on every call.
+    """
+    owner, counters, centre, kind, vdir, speed, rng = lat
+    cells, ncells, lead, nlead, trail, ntrail, extent, mass, contact, ncontact, side = tab
+    restitution, friction, max_speed, fall_mode, fall_jitter, quiet_substeps, max_substeps = prm
+    stamp, active, link, awake, order, flags = scr
+    n_cand = shuffled_candidates(lat, tab, scr, now, False)
+    if n_cand == 0:
+        return 0, 0
+    which = 0
+    for i in range(n_cand):
+        p = active[i]
+        low = centre[p, 0] + extent[kind[p], centre[p, 0] & 1, 0]
+        link[p] = -1
+        flags[p] |= PENDING
+        if heads[which, low] < 0:
+            heads[which, low] = p
+        else:
+            link[tails[which, low]] = p
+        tails[which, low] = p
+    n_visited = 0  # the visiting order overwrites active: every candidate is queued already
+    n_moved = 0
+    height = owner.shape[0]
+    while True:
+        later = 0
+        for row in range(height):
+            while heads[which, row] >= 0:
+                p = heads[which, row]
+                heads[which, row] = link[p]
+                if link[p] < 0:
+                    tails[which, row] = -1
+                flags[p] &= ~PENDING
+                if (flags[p] & VISITED) == 0:
+                    flags[p] |= VISITED
+                    active[n_visited] = p
+                    n_visited += 1
+                r = centre[p, 0]
+                c = centre[p, 1]
+                par = r & 1
+                t = kind[p]
+                single = ncells[t] == 1
+                if vdir[p] == REST:
+                    go = rest_step(owner, p, r, c, par, t, now, ncells, lead, nlead, contact,
+                                   ncontact, side)  # fmt: skip
+                    if go == STAY:
+                        continue
+                    start_moving(vdir, speed, p, go)
+                d = vdir[p]
+                if d == FALL:
+                    step = fall_step(owner, r, c, par, t, single, lead, nlead, extent,
+                                     fall_jitter, rng)  # fmt: skip
+                    if step < 0:
+                        continue
+                elif edge_vacant(owner, r, c, par, t, d, lead, nlead):
+                    step = d
+                else:
+                    continue
+                if single:
+                    nr, nc = neighbour(r, c, step)
+                    owner[r, c] = VOID
+                    owner[nr, nc] = p
+                    centre[p, 0] = nr
+                    centre[p, 1] = nc
+                    vdir[p], speed[p] = after_move(d, step, speed[p], max_speed)
+                else:
+                    move_now(p, step, owner, centre, kind, vdir, speed, lead, nlead, trail,
+                             ntrail, max_speed)  # fmt: skip
+                flags[p] |= MOVED
+                n_moved += 1
+                # queue, in id order, the particles beside the cells just left (not moved, not
+                # queued): their support or their way may be free now; at or above this row in
+                # this pass, below it in the next
+                k = 0
+                for j in range(1 if single else ntrail[t, par, step]):
+                    vr = r if single else r + trail[t, par, step, j, 0]
+                    vc = c if single else c + trail[t, par, step, j, 1]
+                    for e in range(6):
+                        er, ec = neighbour(vr, vc, e)
+                        o = owner[er, ec]
+                        if o >= 0 and o != p and (flags[o] & (MOVED | PENDING | MARKED)) == 0:
+                            flags[o] |= MARKED
+                            woken[k] = o
+                            k += 1
+                for i in range(1, k):  # insertion sort: few ids
+                    v = woken[i]
+                    j = i - 1
+                    while j >= 0 and woken[j] > v:
+                        woken[j + 1] = woken[j]
+                        j -= 1
+                    woken[j + 1] = v
+                for i in range(k):
+                    o = woken[i]
+                    low = centre[o, 0] + extent[kind[o], centre[o, 0] & 1, 0]
+                    q = which if low >= row else 1 - which
+                    later += q != which
+                    link[o] = -1
+                    flags[o] = (flags[o] & ~MARKED) | PENDING
+                    if heads[q, low] < 0:
+                        heads[q, low] = o
+                    else:
+                        link[tails[q, low]] = o
+                    tails[q, low] = o
+        if later == 0:
+            break
+        which = 1 - which
+    n_active = n_moved
+    for i in range(n_visited):
+        p = active[i]
+        moved = (flags[p] & MOVED) != 0
+        flags[p] = 0
+        if moved:
+            awake[p] = 1
+            continue
+        if vdir[p] == REST:
+            awake[p] = 0  # stays: nothing under it left after it was taken
+            continue
+        n_active += 1
+        awake[p] = 1
+        d = vdir[p]
+        if d == FALL and speed[p] == 0:
+            vdir[p] = REST
+        elif ncells[kind[p]] == 1:  # blocked (else it would have been queued again)
+            collide_single(p, d, owner, centre, kind, vdir, speed, rng, mass, restitution,
+                           friction)  # fmt: skip
+        else:
+            collide(p, d, owner, centre, kind, vdir, speed, rng, lead, nlead, ncells, mass,
+                    restitution, friction)  # fmt: skip
+    return n_active, n_moved

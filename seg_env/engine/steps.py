@@ -1,0 +1,326 @@
+"""The steps both falls share, written once: where a move goes, whether its cells are free,
+the support of a resting particle, the rebound of a blocked one, the speed rule and the
+wake-up of the particles above a vacated cell.
+
+Scalar helpers (``neighbour``, ``after_move``, ``rebound_single``) take no arrays; those that
+read the grid or the shape tables take them as plain arguments. Codes: :mod:`seg_env.codes`.
+"""
+
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+from seg_env.codes import (
+    DOWN2,
+    FALL,
+    LEFT,
+    NE,
+    NW,
+    REST,
+    RIGHT,
+    SE,
+    SQRT3_HALF,
+    SW,
+    THIRD_PI,
+    VOID,
+    WALL,
+    E,
+    W,
+)
+from seg_env.engine.rng import rand_below, rand_unit
+
+ON_LATTICE_TOL = 1e-6  # |rebound angle - lattice angle| / 60 degrees below which it is on-lattice
+STAY = -1  # rest_step: the particle stays at rest
+
+
+@njit(cache=True)
+def neighbour(r, c, m):
+    """Grid cell one move ``m`` (a direction, or DOWN2) from ``(r, c)``."""
+    par = r & 1
+    if m == E:
+        return r, c + 1
+    if m == W:
+        return r, c - 1
+    if m == NE:
+        return r + 1, c + par
+    if m == NW:
+        return r + 1, c - 1 + par
+    if m == SE:
+        return r - 1, c + par
+    if m == DOWN2:
+        return r - 2, c
+    return r - 1, c - 1 + par  # SW
+
+
+@njit(cache=True)
+def edge_vacant(owner, r, c, par, t, m, lead, nlead):
+    """True when every cell a move ``m`` enters is VOID."""
+    n = nlead[t, par, m]
+    if n == 1:  # a single-cell particle: the neighbour itself
+        nr, nc = neighbour(r, c, m)
+        return owner[nr, nc] == VOID
+    for k in range(n):
+        if owner[r + lead[t, par, m, k, 0], c + lead[t, par, m, k, 1]] != VOID:
+            return False
+    return True
+
+
+@njit(cache=True)
+def edge_passable(owner, r, c, par, t, m, lead, nlead):
+    """True when every cell a move ``m`` enters is VOID or a wall (the path of a drop may
+    graze a wall: a grain slides down it)."""
+    for k in range(nlead[t, par, m]):
+        o = owner[r + lead[t, par, m, k, 0], c + lead[t, par, m, k, 1]]
+        if o != VOID and o != WALL:
+            return False
+    return True
+
+
+@njit(cache=True)
+def edge_unclaimed(stamp, now, r, c, par, t, m, lead, nlead):
+    """True when no cell a move ``m`` enters was claimed in this sub-step."""
+    n = nlead[t, par, m]
+    if n == 1:
+        nr, nc = neighbour(r, c, m)
+        return stamp[nr, nc] != now
+    for k in range(n):
+        if stamp[r + lead[t, par, m, k, 0], c + lead[t, par, m, k, 1]] == now:
+            return False
+    return True
+
+
+@njit(cache=True)
+def drop_free(owner, r, c, par, t, extent, lead, nlead):
+    """Can the particle drop two rows straight down (DOWN2)? Its new cells must be VOID and
+    the cells of its SW and SE steps, which it passes, VOID or wall."""
+    if r + extent[t, par, 0] < 2:  # the floor is under it
+        return False
+    if nlead[t, par, DOWN2] == 1:  # a single cell: the cell two rows down, and the two it passes
+        if owner[r - 2, c] != VOID:
+            return False
+        o = owner[r - 1, c - 1 + par]
+        if o != VOID and o != WALL:
+            return False
+        o = owner[r - 1, c + par]
+        return o == VOID or o == WALL
+    return (
+        edge_vacant(owner, r, c, par, t, DOWN2, lead, nlead)
+        and edge_passable(owner, r, c, par, t, SW, lead, nlead)
+        and edge_passable(owner, r, c, par, t, SE, lead, nlead)
+    )
+
+
+@njit(cache=True)
+def rest_step(owner, p, r, c, par, t, now, ncells, lead, nlead, contact, ncontact, side):
+    """What a resting particle does: STAY (supported), FALL, or a roll E or W.
+
+    A particle rests when its lower contacts hold it on both sides of its centre line (by
+    particles or walls). A single cell's lower contacts are its SW and SE neighbours. A disk
+    held on one side only, or on none (a grain under its centre), falls if its SW or SE step
+    is free; when both are blocked it rolls one cell sideways toward its open side (a disk on
+    a grain exactly under its centre tries East first when ``now + p`` is even, West first
+    when odd, then the other side). A disk whose roll is blocked too is wedged and stays;
+    whether it stays does not depend on ``now``, so a disk is woken only by a vacated cell.
+    """
+    if ncells[t] == 1:
+        if owner[r - 1, c - 1 + par] != VOID and owner[r - 1, c + par] != VOID:
+            return STAY
+        return FALL
+    left = False
+    right = False
+    for k in range(ncontact[t, par]):
+        if owner[r + contact[t, par, k, 0], c + contact[t, par, k, 1]] != VOID:
+            s = side[t, par, k]
+            if s == LEFT:
+                left = True
+            elif s == RIGHT:
+                right = True
+    if left and right:
+        return STAY
+    if edge_vacant(owner, r, c, par, t, SW, lead, nlead) or edge_vacant(
+        owner, r, c, par, t, SE, lead, nlead
+    ):
+        return FALL
+    if left:
+        roll = E
+    elif right:
+        roll = W
+    else:  # on a grain under its centre: either side, the first by the parity of now + p
+        roll = E if (now + p) % 2 == 0 else W
+        if edge_vacant(owner, r, c, par, t, roll, lead, nlead):
+            return roll
+        roll = W if roll == E else E
+    if edge_vacant(owner, r, c, par, t, roll, lead, nlead):
+        return roll
+    return STAY
+
+
+@njit(cache=True)
+def start_moving(vdir, speed, p, step):
+    """Set a resting particle going: FALL from speed 0, or a one-cell roll (speed 1)."""
+    vdir[p] = step
+    speed[p] = 0 if step == FALL else 1
+
+
+@njit(cache=True)
+def rebound_direction(ideal_turns, rng):
+    """Rebound direction around the ideal one, ``ideal_turns`` in units of 60 degrees.
+
+    On the lattice: the ideal direction with probability 1/2, each neighbouring one 1/4.
+    Off the lattice: the two adjacent lattice directions, 1/2 each.
+    """
+    t = ideal_turns % 6.0
+    k0 = int(math.floor(t))
+    frac = t - k0
+    if frac < ON_LATTICE_TOL or frac > 1.0 - ON_LATTICE_TOL:
+        k = (k0 + (1 if frac > 0.5 else 0)) % 6
+        u = rand_below(rng, 4)
+        if u < 2:
+            return k
+        if u == 2:
+            return (k + 1) % 6
+        return (k + 5) % 6
+    if rand_below(rng, 2) == 0:
+        return k0 % 6
+    return (k0 + 1) % 6
+
+
+@njit(cache=True)
+def rebound_single(s, m_self, m_other, wall, d, restitution, friction, rng):
+    """:func:`collide` for a single-cell particle, from the heaviest blocker's mass (``wall``:
+    a wall blocks it); returns the new ``(direction, speed)`` with the same draws."""
+    m_min = m_self if (wall or m_other >= m_self) else m_other
+    new_speed = int(math.floor(s * restitution * m_min / m_self))
+    if new_speed <= 0 or rand_unit(rng) < friction:
+        return REST, 0
+    if d == FALL:  # straight up is off the lattice: NE or NW
+        return (NE if rand_below(rng, 2) == 0 else NW), new_speed
+    k = (d + 3) % 6  # head-on: straight back, or either neighbouring direction
+    u = rand_below(rng, 4)
+    if u < 2:
+        return k, new_speed
+    if u == 2:
+        return (k + 1) % 6, new_speed
+    return (k + 5) % 6, new_speed
+
+
+@njit(cache=True)
+def collide_single(p, d, owner, centre, kind, vdir, speed, rng, mass, restitution, friction):
+    """:func:`collide` of a single-cell particle, from its blockers (SW and SE for FALL)."""
+    r = centre[p, 0]
+    c = centre[p, 1]
+    if d == FALL:
+        o1 = owner[r - 1, c - 1 + (r & 1)]
+        o2 = owner[r - 1, c + (r & 1)]
+    else:
+        nr, nc = neighbour(r, c, d)
+        o1 = owner[nr, nc]
+        o2 = VOID
+    m1 = mass[kind[o1]] if o1 >= 0 else 0.0
+    m2 = mass[kind[o2]] if o2 >= 0 else 0.0
+    vdir[p], speed[p] = rebound_single(speed[p], mass[kind[p]], max(m1, m2),
+                                       o1 == WALL or o2 == WALL, d, restitution, friction,
+                                       rng)  # fmt: skip
+
+
+@njit(cache=True, inline="always")
+def collide(p, d, owner, centre, kind, vdir, speed, rng, lead, nlead, ncells, mass,
+            restitution, friction):  # fmt: skip
+    """Velocity change of particle ``p`` whose move ``d`` (a direction or FALL) is blocked.
+
+    Speed: ``floor(speed * restitution * min(m_self, m_other) / m_self)`` where ``m_other`` is
+    the heaviest particle among the blocking cells (a wall is infinitely heavy). A speed of 0,
+    or the friction branch (probability ``friction``), brings the particle to rest. Otherwise
+    the direction rebounds (see :func:`rebound_direction`) off the contact normal: the mean
+    offset of the blocking cells from the centre.
+    """
+    r = centre[p, 0]
+    c = centre[p, 1]
+    par = r & 1
+    t = kind[p]
+    m_self = mass[t]
+    m_other = 0.0
+    wall = False
+    sum_x2 = 0  # doubled physical x offsets of the blocking cells
+    sum_y = 0  # row offsets of the blocking cells
+    first = SW if d == FALL else d
+    last = SE if d == FALL else d
+    for e in range(first, last + 1):
+        for k in range(nlead[t, par, e]):
+            dr = lead[t, par, e, k, 0]
+            dc = lead[t, par, e, k, 1]
+            o = owner[r + dr, c + dc]
+            if o == VOID:
+                continue
+            if o == WALL:
+                wall = True
+            elif mass[kind[o]] > m_other:
+                m_other = mass[kind[o]]
+            sum_x2 += 2 * dc + ((r + dr) & 1) - par
+            sum_y += dr
+    m_min = m_self if (wall or m_other >= m_self) else m_other
+    new_speed = int(math.floor(speed[p] * restitution * m_min / m_self))
+    if new_speed <= 0 or rand_unit(rng) < friction:
+        vdir[p] = REST
+        speed[p] = 0
+        return
+    incoming = 4.5 if d == FALL else float(d)  # straight down is 270 degrees
+    if ncells[t] == 1:
+        ideal = incoming + 3.0  # head-on: straight back
+    else:
+        normal = math.atan2(sum_y * SQRT3_HALF, sum_x2 * 0.5) / THIRD_PI
+        ideal = 2.0 * normal - incoming + 3.0
+    vdir[p] = rebound_direction(ideal, rng)
+    speed[p] = new_speed
+
+
+@njit(cache=True)
+def after_move(d, step, s, max_speed):
+    """Direction and speed after a move: going down gains a unit of speed per row (up to
+    ``max_speed``), going up or sideways loses one, and at zero the particle turns to FALL."""
+    if step == DOWN2:
+        return d, min(s + 2, max_speed)
+    if d == FALL or d == SW or d == SE:
+        return d, min(s + 1, max_speed)
+    if s - 1 <= 0:
+        return FALL, 0
+    return d, s - 1
+
+
+@njit(cache=True)
+def move_now(p, step, owner, centre, kind, vdir, speed, lead, nlead, trail, ntrail, max_speed):
+    """Apply one move of a multi-cell particle ``p`` at once, with the speed rule."""
+    r = centre[p, 0]
+    c = centre[p, 1]
+    par = r & 1
+    t = kind[p]
+    nr, nc = neighbour(r, c, step)
+    for k in range(ntrail[t, par, step]):
+        owner[r + trail[t, par, step, k, 0], c + trail[t, par, step, k, 1]] = VOID
+    for k in range(nlead[t, par, step]):
+        owner[r + lead[t, par, step, k, 0], c + lead[t, par, step, k, 1]] = p
+    centre[p, 0] = nr
+    centre[p, 1] = nc
+    vdir[p], speed[p] = after_move(vdir[p], step, speed[p], max_speed)
+
+
+@njit(cache=True)
+def wake_around(owner, ncells, kind, awake, r, c):
+    """Mark for a support check the particles a vacated cell may free: those on its NE and NW
+    neighbours (their SW or SE step, their lower contacts) and the multi-cell ones on its E
+    and W neighbours (their roll)."""
+    par = r & 1
+    o = owner[r + 1, c + par]
+    if o >= 0:
+        awake[o] = 1
+    o = owner[r + 1, c - 1 + par]
+    if o >= 0:
+        awake[o] = 1
+    o = owner[r, c + 1]
+    if o >= 0 and ncells[kind[o]] > 1:
+        awake[o] = 1
+    o = owner[r, c - 1]
+    if o >= 0 and ncells[kind[o]] > 1:
+        awake[o] = 1

@@ -1,0 +1,20 @@
+"""The seed sets, disjoint: calibration seeds tune parameters, test seeds check claims.
+
+- ``CALIBRATION_SEEDS`` (0..999): every seed a calibration or an exploration of the rules may
+  use. The round-1 calibration of ``fall_jitter`` and of the lift profile used 0..15; the work
+  on the rules of issue 11 (the lift, the drop, the support of disks) looked at 100..115.
+- ``TEST_SEEDS`` (1000..1031): the seeds of the tests of the model's claims and the default of
+  ``seg-env reproduce``. No parameter was chosen by looking at them.
+"""
+
+from __future__ import annotations
+
+CALIBRATION_SEEDS = range(0, 1000)
+TEST_SEEDS = range(1000, 1032)
+
+
+def test_seeds(n: int) -> range:
+    """The first ``n`` test seeds."""
+    if not 1 <= n <= len(TEST_SEEDS):
+        raise ValueError(f"seeds: got {n}, expected 1..{len(TEST_SEEDS)} test seeds")
+    return TEST_SEEDS[:n]

@@ -3,10 +3,11 @@
 Prints, measured in this one run on one core: cycles/s of `Simulation.run_cycle` on
 `fig14_medium` with its wall-friction profile, sub-steps per cycle, ns per particle-sub-step,
 the same figures for a bare numba kernel that only reads every cell and its six neighbours for
-the same number of sub-steps, and the ratio of the two (rounds interleaved; medians); the
-same for the paper's synchronous update, for comparison (the default is the rigid fall). Then
-the cold start: a fresh process with an empty numba cache building `Simulation(...)` and running
-its first cycle.
+the same number of sub-steps, and the ratio of the two; the cycles/s of round 1's default
+fall (the frozen copy `benchmarks/frozen/kernels_round1.py`, rigid, `fall_jitter` 0.01) on the
+same bed, and today's default against it; the same for the paper's synchronous update. Rounds
+are interleaved; medians. Then the cold start: a fresh process with an empty numba cache
+building `Simulation(...)` and running its first cycle.
 """
 
 from __future__ import annotations
@@ -24,10 +25,15 @@ import numpy as np
 from numba import njit
 
 from seg_env import Simulation, load_scenario
+from seg_env.engine.state import Workspace
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "frozen"))
+import kernels_round1  # noqa: E402
 
 TARGET_CYCLES_PER_S = 3000  # per core; the aim is 5000
 TARGET_RATIO = 3.0  # engine time / bare-kernel time; the aim is 1.5
 TARGET_COLD_S = 30.0
+TARGET_VS_ROUND1 = 0.8  # today's default fall / round 1's, cycles/s
 
 
 @njit(cache=True)
@@ -51,6 +57,27 @@ def bare_neighbour_reads(owner: np.ndarray, substeps: int) -> int:
     return total
 
 
+class Round1:
+    """Round 1's default fall (the frozen kernels: rigid, ``fall_jitter`` 0.01) stepping a copy
+    of a simulation's bed with the scenario's lift profile."""
+
+    def __init__(self, sim: Simulation) -> None:
+        self.state = sim.state.copy()
+        self.work = Workspace(sim.scenario, self.state)
+        self.lift = sim.default_lift()
+        self.dyn = sim.scenario.dynamics
+
+    def run(self, cycles: int) -> None:
+        s, w, t, d = self.state, self.work, self.work.tables, self.dyn
+        for _ in range(cycles):
+            kernels_round1.tap_cycle(
+                s.owner, w.stamp, s.counters, s.centre, s.kind, s.vdir, s.speed, s.rng, t.cells,
+                t.ncells, t.lead, t.nlead, t.trail, t.ntrail, t.extent, t.mass, d.restitution,
+                d.friction, d.max_speed, kernels_round1.FALL_RIGID, 0.01, d.quiet_substeps,
+                d.max_substeps, self.lift, w.active, w.move, w.awake, w.order, w.flags,
+            )  # fmt: skip
+
+
 def measure(cycles: int, rounds: int, seed: int, fall: str | None = None) -> dict:
     scenario = load_scenario("fig14_medium")
     if fall is not None:
@@ -58,10 +85,12 @@ def measure(cycles: int, rounds: int, seed: int, fall: str | None = None) -> dic
             scenario, dynamics=dataclasses.replace(scenario.dynamics, fall=fall)
         )
     sim = Simulation(scenario, seed=seed)
+    old = Round1(sim)
     sim.run(20)  # warm-up: compiled kernels, an excited bed
+    old.run(20)
     bare_neighbour_reads(sim.state.owner.copy(), 1)
     n_particles = sim.state.kind.shape[0]
-    sim_times, bare_times, substeps = [], [], []
+    sim_times, bare_times, old_times, substeps = [], [], [], []
     for _ in range(rounds):
         start = sim.state.counters[2]
         t0 = time.perf_counter()
@@ -73,13 +102,19 @@ def measure(cycles: int, rounds: int, seed: int, fall: str | None = None) -> dic
         t0 = time.perf_counter()
         bare_neighbour_reads(grid, n)
         bare_times.append(time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        old.run(cycles)
+        old_times.append(time.perf_counter() - t0)
     ratios = [a / b for a, b in zip(sim_times, bare_times, strict=True)]
+    vs_old = [b / a for a, b in zip(sim_times, old_times, strict=True)]
     sim_t = statistics.median(sim_times)
     bare_t = statistics.median(bare_times)
     n_sub = statistics.median(substeps)
     return {
         "particles": n_particles,
         "cycles_per_s": cycles / sim_t,
+        "round1_cycles_per_s": cycles / statistics.median(old_times),
+        "vs_round1": statistics.median(vs_old),
         "substeps_per_cycle": n_sub / cycles,
         "ns_per_particle_substep": sim_t / (n_sub * n_particles) * 1e9,
         "bare_ns_per_particle_substep": bare_t / (n_sub * n_particles) * 1e9,
@@ -115,6 +150,9 @@ def main() -> None:
         ("bare 7-cell read ns per particle-sub-step", f"{m['bare_ns_per_particle_substep']:.1f}",
          ""),
         ("engine / bare kernel", f"{m['ratio']:.2f}x", f"<= {TARGET_RATIO}x"),
+        ("round 1's default fall (frozen copy): cycles/s", f"{m['round1_cycles_per_s']:.0f}", ""),
+        ("today's default / round 1's, cycles/s", f"{m['vs_round1']:.2f}x",
+         f">= {TARGET_VS_ROUND1}x"),
     ]  # fmt: skip
     sync = measure(args.cycles, args.rounds, seed=0, fall="synchronous")
     rows += [

@@ -26,7 +26,29 @@ import math
 import numpy as np
 from numba import njit
 
-from seg_env.engine.rng import rand_below, rand_unit
+GOLDEN = 0x9E3779B97F4A7C15  # the round-1 stream (seg_env/engine/rng.py then), frozen with it
+MIX1 = 0xBF58476D1CE4E5B9
+MIX2 = 0x94D049BB133111EB
+UNIT = 1.0 / 9007199254740992.0
+
+
+@njit(cache=True)
+def next_u64(rng):
+    s = rng[0] + np.uint64(GOLDEN)
+    rng[0] = s
+    z = (s ^ (s >> np.uint64(30))) * np.uint64(MIX1)
+    z = (z ^ (z >> np.uint64(27))) * np.uint64(MIX2)
+    return z ^ (z >> np.uint64(31))
+
+
+@njit(cache=True)
+def rand_below(rng, n):
+    return np.int64(((next_u64(rng) >> np.uint64(32)) * np.uint64(n)) >> np.uint64(32))
+
+
+@njit(cache=True)
+def rand_unit(rng):
+    return np.float64(next_u64(rng) >> np.uint64(11)) * UNIT
 
 VOID = -1
 WALL = -2

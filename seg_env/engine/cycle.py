@@ -14,8 +14,8 @@ from seg_env.engine.lift import even_lift, lift_bed
 def substep_any(lat, tab, prm, scr, now, heads, tails, woken):
     """One sub-step of the update that ``prm``'s fall mode names."""
     if prm[3] == FALL_RIGID:
-        return substep_rigid(lat, tab, prm, scr, now, heads, tails, woken)
-    return substep(lat, tab, prm, scr, now)
+        return substep_rigid(*lat, *tab, *prm, *scr, now, heads, tails, woken)
+    return substep(*lat, *tab, *prm, *scr, now)
 
 
 @njit(cache=True)

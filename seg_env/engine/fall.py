@@ -1,6 +1,7 @@
-"""The fall: one sub-step of either update (``dynamics.fall``), over the argument blocks of
-:mod:`seg_env.engine.args` (``lat``: the lattice's state, ``tab``: shape tables, ``prm``: rule
-parameters, ``scr``: scratch).
+"""The fall: one sub-step of either update (``dynamics.fall``). Both take the arrays and
+parameters of :mod:`seg_env.engine.args` flat, in its order (the lattice's state, the shape
+tables, the rule parameters, the scratch), then the sub-step's own: a tuple handed into the
+per-particle loop costs numba's reference counting on every use (measured: half the run time).
 
 - :func:`substep_rigid`, the default: particles move one at a time, lowest first, into cells
   free at that moment; straight down is a drop of two rows (a vertical lattice vector).
@@ -12,11 +13,12 @@ from __future__ import annotations
 
 from numba import njit
 
-from seg_env.codes import DOWN2, FALL, REST, SE, SW, VOID
+from seg_env.codes import DOWN2, FALL, REST, SE, SW, VOID, WALL
 from seg_env.engine.rng import rand_below, rand_unit
 from seg_env.engine.steps import (
     STAY,
     after_move,
+    blocker_speed,
     collide,
     collide_single,
     drop_free,
@@ -33,13 +35,11 @@ MOVED, PENDING, VISITED, MARKED = 1, 2, 4, 8  # bits of ``flags`` in the rigid s
 
 
 @njit(cache=True, inline="always")
-def shuffled_candidates(lat, tab, scr, now, start):
+def shuffled_candidates(owner, centre, kind, vdir, speed, rng, ncells, lead, nlead, contact,
+                        ncontact, side, awake, active, now, start):  # fmt: skip
     """Gather into ``active`` the awake particles (in id order) that move or would leave rest
     (:func:`rest_step`), clear the flag of the resting ones that stay, shuffle; returns how
     many. ``start``: set a leaving particle going here (the synchronous update)."""
-    owner, counters, centre, kind, vdir, speed, rng = lat
-    cells, ncells, lead, nlead, trail, ntrail, extent, mass, contact, ncontact, side = tab
-    stamp, active, move, awake, order, flags = scr
     n_awake = 0
     for p in range(centre.shape[0]):  # branch-free gather of the awake ids, in id order
         active[n_awake] = p
@@ -52,13 +52,23 @@ def shuffled_candidates(lat, tab, scr, now, start):
             awake[p] = 0
             continue
         if vdir[p] == REST:
-            step = rest_step(owner, p, r, centre[p, 1], r & 1, kind[p], now, ncells, lead, nlead,
-                             contact, ncontact, side)  # fmt: skip
-            if step == STAY:
-                awake[p] = 0
-                continue
+            c = centre[p, 1]
+            par = r & 1
+            t = kind[p]
+            if ncells[t] == 1:  # single cell: its SW and SE neighbours, read here (no helper)
+                if owner[r - 1, c - 1 + par] != VOID and owner[r - 1, c + par] != VOID:
+                    awake[p] = 0
+                    continue
+                step = FALL
+            else:
+                step = rest_step(owner, p, r, c, par, t, now, ncells, lead, nlead, contact,
+                                 ncontact, side)  # fmt: skip
+                if step == STAY:
+                    awake[p] = 0
+                    continue
             if start:
-                start_moving(vdir, speed, p, step)
+                vdir[p] = step
+                speed[p] = 0 if step == FALL else 1
         active[n] = p
         n += 1
     for i in range(n - 1, 0, -1):
@@ -70,7 +80,10 @@ def shuffled_candidates(lat, tab, scr, now, start):
 
 
 @njit(cache=True)
-def substep(lat, tab, prm, scr, now):
+def substep(owner, counters, centre, kind, vdir, speed, rng, cells, ncells, lead, nlead, trail,
+            ntrail, extent, mass, contact, ncontact, side, restitution, friction, max_speed,
+            fall_mode, fall_jitter, quiet_substeps, max_substeps, stamp, active, move, awake,
+            order, flags, now):  # fmt: skip
     """One synchronous sub-step (the paper's update); returns ``(n_active, n_moved)``.
 
     1. The awake particles that move, or leave rest (:func:`rest_step`), are *active*.
@@ -81,11 +94,8 @@ def substep(lat, tab, prm, scr, now):
        FALL picks SW or SE at random when both are possible.
     4. All won moves are applied, with the speed rule (:func:`after_move`).
     """
-    owner, counters, centre, kind, vdir, speed, rng = lat
-    cells, ncells, lead, nlead, trail, ntrail, extent, mass, contact, ncontact, side = tab
-    restitution, friction, max_speed, fall_mode, fall_jitter, quiet_substeps, max_substeps = prm
-    stamp, active, move, awake, order, flags = scr
-    n_active = shuffled_candidates(lat, tab, scr, now, True)
+    n_active = shuffled_candidates(owner, centre, kind, vdir, speed, rng, ncells, lead, nlead,
+                                   contact, ncontact, side, awake, active, now, True)  # fmt: skip
     for i in range(n_active):
         p = active[i]
         move[i] = -1
@@ -112,22 +122,26 @@ def substep(lat, tab, prm, scr, now):
                 vdir[p] = REST
                 continue
             elif single:
+                v = blocker_speed(p, d, owner, centre, kind, vdir, speed, lead, nlead)
                 collide_single(p, d, owner, centre, kind, vdir, speed, rng, mass, restitution,
-                               friction)  # fmt: skip
+                               friction, v)  # fmt: skip
                 continue
             else:
+                v = blocker_speed(p, d, owner, centre, kind, vdir, speed, lead, nlead)
                 collide(p, d, owner, centre, kind, vdir, speed, rng, lead, nlead, ncells, mass,
-                        restitution, friction)  # fmt: skip
+                        restitution, friction, v)  # fmt: skip
                 continue
         elif edge_vacant(owner, r, c, par, t, d, lead, nlead):
             step = d
         elif single:
+            v = blocker_speed(p, d, owner, centre, kind, vdir, speed, lead, nlead)
             collide_single(p, d, owner, centre, kind, vdir, speed, rng, mass, restitution,
-                           friction)  # fmt: skip
+                           friction, v)  # fmt: skip
             continue
         else:
+            v = blocker_speed(p, d, owner, centre, kind, vdir, speed, lead, nlead)
             collide(p, d, owner, centre, kind, vdir, speed, rng, lead, nlead, ncells, mass,
-                    restitution, friction)  # fmt: skip
+                    restitution, friction, v)  # fmt: skip
             continue
         if edge_unclaimed(stamp, now, r, c, par, t, step, lead, nlead):
             for k in range(nlead[t, par, step]):
@@ -154,37 +168,11 @@ def substep(lat, tab, prm, scr, now):
     return n_active, n_moved
 
 
-@njit(cache=True, inline="always")
-def fall_step(owner, r, c, par, t, single, lead, nlead, extent, fall_jitter, rng):
-    """The move of a FALL particle in the rigid fall, or -1 when it has landed.
-
-    Straight down (DOWN2) when its way is open, except that with probability ``fall_jitter``
-    it takes an SW or SE step at random instead (straight down if that side is blocked). With
-    the drop blocked: the one free diagonal, or either at random when both are free (a grain
-    landing on the top of another)."""
-    if single:
-        free_sw = owner[r - 1, c - 1 + par] == VOID
-        free_se = owner[r - 1, c + par] == VOID
-    else:
-        free_sw = edge_vacant(owner, r, c, par, t, SW, lead, nlead)
-        free_se = edge_vacant(owner, r, c, par, t, SE, lead, nlead)
-    if drop_free(owner, r, c, par, t, extent, lead, nlead):
-        if fall_jitter > 0.0 and (fall_jitter >= 1.0 or rand_unit(rng) < fall_jitter):
-            if rand_below(rng, 2) == 0:
-                return SW if free_sw else DOWN2
-            return SE if free_se else DOWN2
-        return DOWN2
-    if free_sw and free_se:
-        return SW if rand_below(rng, 2) == 0 else SE
-    if free_sw:
-        return SW
-    if free_se:
-        return SE
-    return -1
-
-
 @njit(cache=True)
-def substep_rigid(lat, tab, prm, scr, now, heads, tails, woken):
+def substep_rigid(owner, counters, centre, kind, vdir, speed, rng, cells, ncells, lead, nlead,
+                  trail, ntrail, extent, mass, contact, ncontact, side, restitution, friction,
+                  max_speed, fall_mode, fall_jitter, quiet_substeps, max_substeps, stamp, active,
+                  link, awake, order, flags, now, heads, tails, woken):  # fmt: skip
     """The ``rigid`` fall (the default; a documented departure): returns
     ``(n_active, n_moved)``.
 
@@ -192,7 +180,10 @@ def substep_rigid(lat, tab, prm, scr, now, heads, tails, woken):
        shuffled. None: the bed is at rest and nothing is drawn.
     2. They are queued by lowest row, in the shuffled order.
     3. Rows are taken lowest first, each queue first in, first out. A particle moves at most
-       once per sub-step, into cells free at that moment (:func:`fall_step` for FALL). When it
+       once per sub-step, into cells free at that moment. FALL is the drop of two rows when its
+       way is open (with probability ``fall_jitter`` an SW or SE step at random instead,
+       straight down if that side is blocked); with the drop blocked, the one free diagonal, or
+       either at random when both are free (a grain landing on the top of another). When it
        moves, the particles on the neighbours of the cells it left (not moved, not queued) are
        queued in id order: at or above the current row in this pass, below it in the next.
        Passes repeat while a queue is left.
@@ -203,11 +194,8 @@ def substep_rigid(lat, tab, prm, scr, now, heads, tails, woken):
     collided. The queues are linked lists written out here: a helper handed arrays pays
     numba's reference counting on every call.
     """
-    owner, counters, centre, kind, vdir, speed, rng = lat
-    cells, ncells, lead, nlead, trail, ntrail, extent, mass, contact, ncontact, side = tab
-    restitution, friction, max_speed, fall_mode, fall_jitter, quiet_substeps, max_substeps = prm
-    stamp, active, link, awake, order, flags = scr
-    n_cand = shuffled_candidates(lat, tab, scr, now, False)
+    n_cand = shuffled_candidates(owner, centre, kind, vdir, speed, rng, ncells, lead, nlead,
+                                 contact, ncontact, side, awake, active, now, False)  # fmt: skip
     if n_cand == 0:
         return 0, 0
     which = 0
@@ -242,18 +230,53 @@ def substep_rigid(lat, tab, prm, scr, now, heads, tails, woken):
                 par = r & 1
                 t = kind[p]
                 single = ncells[t] == 1
-                if vdir[p] == REST:
-                    go = rest_step(owner, p, r, c, par, t, now, ncells, lead, nlead, contact,
-                                   ncontact, side)  # fmt: skip
-                    if go == STAY:
-                        continue
-                    start_moving(vdir, speed, p, go)
+                # the way down: the SW and SE steps, and the drop of two rows straight down
+                if single:  # read here: a helper handed arrays pays reference counting
+                    o_sw = owner[r - 1, c - 1 + par]
+                    o_se = owner[r - 1, c + par]
+                    free_sw = o_sw == VOID
+                    free_se = o_se == VOID
+                    if vdir[p] == REST:
+                        if not free_sw and not free_se:
+                            continue
+                        vdir[p] = FALL
+                        speed[p] = 0
+                    drop = (r >= 2 and owner[r - 2, c] == VOID and (free_sw or o_sw == WALL)
+                            and (free_se or o_se == WALL))  # fmt: skip
+                else:
+                    if vdir[p] == REST:
+                        go = rest_step(owner, p, r, c, par, t, now, ncells, lead, nlead,
+                                       contact, ncontact, side)  # fmt: skip
+                        if go == STAY:
+                            continue
+                        start_moving(vdir, speed, p, go)
+                    free_sw = edge_vacant(owner, r, c, par, t, SW, lead, nlead)
+                    free_se = edge_vacant(owner, r, c, par, t, SE, lead, nlead)
+                    drop = vdir[p] == FALL and drop_free(owner, r, c, par, t, extent, lead, nlead)
                 d = vdir[p]
-                if d == FALL:
-                    step = fall_step(owner, r, c, par, t, single, lead, nlead, extent,
-                                     fall_jitter, rng)  # fmt: skip
-                    if step < 0:
+                if d == FALL:  # straight down, or a diagonal (fall_jitter; landing on a grain)
+                    if drop:
+                        step = DOWN2
+                        if fall_jitter > 0.0 and (
+                            fall_jitter >= 1.0 or rand_unit(rng) < fall_jitter
+                        ):
+                            if rand_below(rng, 2) == 0:
+                                step = SW if free_sw else DOWN2
+                            else:
+                                step = SE if free_se else DOWN2
+                    elif free_sw and free_se:
+                        step = SW if rand_below(rng, 2) == 0 else SE
+                    elif free_sw:
+                        step = SW
+                    elif free_se:
+                        step = SE
+                    else:
                         continue
+                elif single:
+                    nr, nc = neighbour(r, c, d)
+                    if owner[nr, nc] != VOID:
+                        continue
+                    step = d
                 elif edge_vacant(owner, r, c, par, t, d, lead, nlead):
                     step = d
                 else:
@@ -306,6 +329,10 @@ def substep_rigid(lat, tab, prm, scr, now, heads, tails, woken):
         if later == 0:
             break
         which = 1 - which
+    for i in range(n_visited):  # the blockers' speeds before any collision of this sub-step
+        p = active[i]
+        if (flags[p] & MOVED) == 0 and vdir[p] != REST:
+            link[p] = blocker_speed(p, vdir[p], owner, centre, kind, vdir, speed, lead, nlead)
     n_active = n_moved
     for i in range(n_visited):
         p = active[i]
@@ -324,8 +351,9 @@ def substep_rigid(lat, tab, prm, scr, now, heads, tails, woken):
             vdir[p] = REST
         elif ncells[kind[p]] == 1:  # blocked (else it would have been queued again)
             collide_single(p, d, owner, centre, kind, vdir, speed, rng, mass, restitution,
-                           friction)  # fmt: skip
+                           friction, link[p])  # fmt: skip
         else:
             collide(p, d, owner, centre, kind, vdir, speed, rng, lead, nlead, ncells, mass,
-                    restitution, friction)  # fmt: skip
+                    restitution, friction, link[p])  # fmt: skip
+        link[p] = -1
     return n_active, n_moved

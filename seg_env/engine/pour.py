@@ -16,9 +16,9 @@ def pour(queue, rate, top_row, inner_width, max_substeps, lat, tab, prm, scr):
 
     Each sub-step up to ``rate`` particles are placed, in queue order, with their top cell on
     ``top_row`` or the row under it (at random: falls keep the row parity, and the lattice's
-    mirror image swaps it) at a random column (uniform over the columns where the disk fits between the
-    walls); a draw that lands on an occupied cell is lost and the particle waits for the next
-    sub-step. Returns ``(substeps, placed)``.
+    mirror image swaps it) at a random column (uniform over the columns where the disk fits
+    between the walls); a draw that lands on an occupied cell is lost and the particle waits
+    for the next sub-step. Returns ``(substeps, placed)``.
     """
     owner, counters, centre, kind, vdir, speed, rng = lat
     cells, ncells, lead, nlead, trail, ntrail, extent, mass, contact, ncontact, side = tab

@@ -113,7 +113,20 @@ class ReferenceLattice:
             return k if u < 2 else ((k + 1) % 6 if u == 2 else (k + 5) % 6)
         return k0 % 6 if self.stream.rand_below(2) == 0 else (k0 + 1) % 6
 
-    def collide(self, p: int, d: int) -> None:
+    def blocker_speed(self, p: int, d: int) -> int:
+        """The fastest downward speed among the particles blocking a downward move."""
+        if d not in (FALL, SW, SE):
+            return 0
+        cells = [c for e in ((SW, SE) if d == FALL else (d,)) for c in self.entered(p, e)]
+        owners = [self.blocked_by(c) for c in cells]
+        return max([self.speed[o] for o in owners if o >= 0 and self.vdir[o] in (FALL, SW, SE)],
+                   default=0)  # fmt: skip
+
+    def collide(self, p: int, d: int, v_block: int | None = None) -> None:
+        """Rebound off the blockers; the impact speed is the speed less the blockers' downward
+        speed (``v_block``, from the current state when not given)."""
+        if v_block is None:
+            v_block = self.blocker_speed(p, d)
         mass = [len(disk_axial(r)) for r in self.r2]
         m_self = mass[self.kind[p]]
         row, col = self.centre[p]
@@ -124,7 +137,8 @@ class ReferenceLattice:
         wall = any(o == WALL for _, o in blockers)
         m_other = max([mass[self.kind[o]] for _, o in blockers if o >= 0], default=0.0)
         m_min = m_self if (wall or m_other >= m_self) else m_other
-        new_speed = int(math.floor(self.speed[p] * self.restitution * m_min / m_self))
+        impact = max(self.speed[p] - v_block, 0)
+        new_speed = int(math.floor(impact * self.restitution * m_min / m_self))
         if new_speed <= 0 or self.stream.rand_unit() < self.friction:
             self.vdir[p], self.speed[p] = REST, 0
             return
@@ -249,6 +263,8 @@ class ReferenceLattice:
                             and o not in queued):  # fmt: skip
                 push(q, pass_ if self.lowest(q) >= row else pass_ + 1)
         active = len(moved)
+        before = {p: self.blocker_speed(p, self.vdir[p]) for p in visited
+                  if p not in moved and self.vdir[p] != REST}  # fmt: skip
         for p in visited:
             if p in moved or self.vdir[p] == REST:
                 continue
@@ -256,7 +272,7 @@ class ReferenceLattice:
             if self.vdir[p] == FALL and self.speed[p] == 0:
                 self.vdir[p] = REST
             else:
-                self.collide(p, self.vdir[p])
+                self.collide(p, self.vdir[p], before[p])
         self.counters[2] += 1
         return active, len(moved)
 

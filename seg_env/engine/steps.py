@@ -207,7 +207,31 @@ def rebound_single(s, m_self, m_other, wall, d, restitution, friction, rng):
 
 
 @njit(cache=True)
-def collide_single(p, d, owner, centre, kind, vdir, speed, rng, mass, restitution, friction):
+def blocker_speed(p, d, owner, centre, kind, vdir, speed, lead, nlead):
+    """The fastest downward speed among the particles that block the downward move ``d``
+    (FALL, SW or SE) of particle ``p``; 0 for any other move, or when walls and particles at
+    rest or going up block it. A grain landing on a grain that falls with it hits it only at
+    the difference of their speeds (:func:`collide`)."""
+    if d != FALL and d != SW and d != SE:
+        return 0
+    r = centre[p, 0]
+    c = centre[p, 1]
+    par = r & 1
+    t = kind[p]
+    first = SW if d == FALL else d
+    last = SE if d == FALL else d
+    v = 0
+    for e in range(first, last + 1):
+        for k in range(nlead[t, par, e]):
+            o = owner[r + lead[t, par, e, k, 0], c + lead[t, par, e, k, 1]]
+            if o >= 0 and (vdir[o] == FALL or vdir[o] == SW or vdir[o] == SE) and speed[o] > v:
+                v = speed[o]
+    return v
+
+
+@njit(cache=True)
+def collide_single(p, d, owner, centre, kind, vdir, speed, rng, mass, restitution, friction,
+                   v_block):  # fmt: skip
     """:func:`collide` of a single-cell particle, from its blockers (SW and SE for FALL)."""
     r = centre[p, 0]
     c = centre[p, 1]
@@ -220,18 +244,20 @@ def collide_single(p, d, owner, centre, kind, vdir, speed, rng, mass, restitutio
         o2 = VOID
     m1 = mass[kind[o1]] if o1 >= 0 else 0.0
     m2 = mass[kind[o2]] if o2 >= 0 else 0.0
-    vdir[p], speed[p] = rebound_single(speed[p], mass[kind[p]], max(m1, m2),
+    vdir[p], speed[p] = rebound_single(max(speed[p] - v_block, 0), mass[kind[p]], max(m1, m2),
                                        o1 == WALL or o2 == WALL, d, restitution, friction,
                                        rng)  # fmt: skip
 
 
 @njit(cache=True, inline="always")
 def collide(p, d, owner, centre, kind, vdir, speed, rng, lead, nlead, ncells, mass,
-            restitution, friction):  # fmt: skip
+            restitution, friction, v_block):  # fmt: skip
     """Velocity change of particle ``p`` whose move ``d`` (a direction or FALL) is blocked.
 
-    Speed: ``floor(speed * restitution * min(m_self, m_other) / m_self)`` where ``m_other`` is
-    the heaviest particle among the blocking cells (a wall is infinitely heavy). A speed of 0,
+    Speed: ``floor(impact * restitution * min(m_self, m_other) / m_self)`` where ``m_other``
+    is the heaviest particle among the blocking cells (a wall is infinitely heavy) and the
+    impact speed is the particle's speed less ``v_block`` (:func:`blocker_speed`), at least 0.
+    A speed of 0,
     or the friction branch (probability ``friction``), brings the particle to rest. Otherwise
     the direction rebounds (see :func:`rebound_direction`) off the contact normal: the mean
     offset of the blocking cells from the centre.
@@ -261,7 +287,7 @@ def collide(p, d, owner, centre, kind, vdir, speed, rng, lead, nlead, ncells, ma
             sum_x2 += 2 * dc + ((r + dr) & 1) - par
             sum_y += dr
     m_min = m_self if (wall or m_other >= m_self) else m_other
-    new_speed = int(math.floor(speed[p] * restitution * m_min / m_self))
+    new_speed = int(math.floor(max(speed[p] - v_block, 0) * restitution * m_min / m_self))
     if new_speed <= 0 or rand_unit(rng) < friction:
         vdir[p] = REST
         speed[p] = 0

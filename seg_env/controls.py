@@ -9,8 +9,11 @@ bed and measures, between the first and the last bed:
   of the columns and of the ``WALL_COLUMNS`` columns by each wall (their mean), rows: a
   convection roll raises the one and sinks the other;
 - ``drift``: the intruders' mean sideways displacement, columns (NaN without intruders);
-- ``left_minus_right``: the mean surface of the left third minus the right third, rows;
-- ``intruder_split``: the intruders' share left of the middle minus the share right of it.
+- ``left_minus_right``: the growth of the mean surface of the left third minus the right
+  third's, rows (``poured_left_minus_right``: its value in the initial bed, which the pour
+  leaves, not the lift);
+- ``intruder_split``: the intruders' share left of the middle minus the share right of it (0
+  in the layered initial beds).
 """
 
 from __future__ import annotations
@@ -39,6 +42,7 @@ class ControlRun:
     drift: float
     left_minus_right: float
     intruder_split: float
+    poured_left_minus_right: float
 
 
 def control_run(scenario: Scenario | str, amplitude: int, seed: int, cycles: int) -> ControlRun:
@@ -58,14 +62,19 @@ def control_run(scenario: Scenario | str, amplitude: int, seed: int, cycles: int
     x1 = metrics.physical_x(after["particle_centre"][intruders])
     middle = (width + 1.5) / 2.0  # between the first inner cell (x = 1) and the last (W + 1/2)
     split = float(np.mean(x1 < middle) - np.mean(x1 > middle)) if intruders.size else math.nan
-    surface = metrics.surface_height(after).astype(float)
+
+    def left_minus_right(snapshot: dict) -> float:
+        surface = metrics.surface_height(snapshot).astype(float)
+        return float(surface[:third].mean() - surface[-third:].mean())
+
     return ControlRun(
         heap=metrics.centre_over_edges(after) - metrics.centre_over_edges(before),
         centre_dz=float(centre),
         wall_dz=float((left_wall + right_wall) / 2.0),
         drift=float(np.mean(x1 - x0)) if intruders.size else math.nan,
-        left_minus_right=float(surface[:third].mean() - surface[-third:].mean()),
+        left_minus_right=left_minus_right(after) - left_minus_right(before),
         intruder_split=split,
+        poured_left_minus_right=left_minus_right(before),
     )
 
 
@@ -78,6 +87,7 @@ class ControlSummary:
     seeds: int
     mean: ControlRun
     stderr: ControlRun
+    runs: tuple[ControlRun, ...]  # one per seed, in seed order
 
     def roll(self) -> float:
         """Centre minus wall tracer displacement, rows (a roll up the middle is positive)."""
@@ -94,13 +104,26 @@ def summarise(name: str, amplitude: int, runs: list[ControlRun]) -> ControlSumma
         if col.size:
             mean[j] = col.mean()
             err[j] = col.std(ddof=1) / math.sqrt(col.size) if col.size > 1 else math.nan
-    return ControlSummary(name, amplitude, len(runs), ControlRun(*mean), ControlRun(*err))
+    return ControlSummary(
+        name, amplitude, len(runs), ControlRun(*mean), ControlRun(*err), tuple(runs)
+    )
 
 
 def control_summary(name: str, amplitude: int, seeds: range, cycles: int) -> ControlSummary:
     """:func:`control_run` over ``seeds``, summarised."""
     scenario = load_scenario(name)
     return summarise(name, amplitude, [control_run(scenario, amplitude, s, cycles) for s in seeds])
+
+
+def pooled(summaries: list[ControlSummary], measure: str) -> tuple[float, float]:
+    """Mean and standard error over the seeds of each seed's ``measure`` averaged over the
+    summaries (amplitudes) given, which must share their seeds: runs from one seed share
+    the initial bed, so they are not independent of each other."""
+    per_seed = np.array([[getattr(r, measure) for r in s.runs] for s in summaries]).mean(axis=0)
+    per_seed = per_seed[np.isfinite(per_seed)]
+    if per_seed.size < 2:
+        return math.nan, math.nan
+    return float(per_seed.mean()), float(per_seed.std(ddof=1) / math.sqrt(per_seed.size))
 
 
 def within(value: float, stderr: float, k: float = 2.0) -> bool:
@@ -118,13 +141,17 @@ def control_markdown(summaries: list[ControlSummary], cycles: int, seeds: range)
              "standard error. Heap: growth of the middle third's surface over the outer "
              "thirds'. Centre / wall: mean vertical displacement of the mass that started in the "
              f"middle third / the {WALL_COLUMNS} columns by each wall (`band_displacement`). "
-             "Drift: the intruders' mean sideways displacement. Left − right: the left third's "
-             "mean surface minus the right third's; split: the intruders' share left of the "
-             "middle minus right of it. The targets (issue 11): heap ≤ 1 row, |centre − wall| ≤ "
-             "1 row, |drift| ≤ 1 column, left − right and split within 2 standard errors of 0.",
+             "Drift: the intruders' mean sideways displacement. Left − right: the growth of the "
+             "left third's mean surface over the right third's (the poured bed's own value, "
+             "which the lift does not make, is the last column); split: the intruders' share "
+             "left of the middle minus right of it. The targets (issue 11, tests/"
+             "test_controls.py): heap ≤ 1 row, |centre − wall| ≤ 1 row, |drift| ≤ 1 column, "
+             "left − right and split within 2 standard errors of 0 pooled over h (each seed's "
+             "mean over h = 1..5) and within 3 at each h.",
              "",
-             "| scenario | h | heap | centre | wall | drift | left − right | split |",
-             "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]  # fmt: skip
+             "| scenario | h | heap | centre | wall | drift | left − right | split | poured "
+             "left − right |",
+             "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]  # fmt: skip
 
     def cell(m: float, e: float, unit: str = "") -> str:
         return "—" if math.isnan(m) else f"{m:+.2f} ± {e:.2f}{unit}"
@@ -135,5 +162,6 @@ def control_markdown(summaries: list[ControlSummary], cycles: int, seeds: range)
                      f"{cell(m.centre_dz, e.centre_dz)} | {cell(m.wall_dz, e.wall_dz)} | "
                      f"{cell(m.drift, e.drift)} | "
                      f"{cell(m.left_minus_right, e.left_minus_right)} | "
-                     f"{cell(m.intruder_split, e.intruder_split)} |")  # fmt: skip
+                     f"{cell(m.intruder_split, e.intruder_split)} | "
+                     f"{cell(m.poured_left_minus_right, e.poured_left_minus_right)} |")  # fmt: skip
     return "\n".join(lines + [""])

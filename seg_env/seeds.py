@@ -13,7 +13,7 @@ CALIBRATION_SEEDS = range(0, 1000)
 TEST_SEEDS = range(1000, 1032)
 
 
-def test_seeds(n: int) -> range:
+def first_test_seeds(n: int) -> range:
     """The first ``n`` test seeds."""
     if not 1 <= n <= len(TEST_SEEDS):
         raise ValueError(f"seeds: got {n}, expected 1..{len(TEST_SEEDS)} test seeds")

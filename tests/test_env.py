@@ -183,7 +183,8 @@ def test_lift_profile_follows_the_documented_pipeline():
 
 
 def test_mixing_is_a_real_control_problem():
-    """The extremes both lose to a simple schedule: lift hard at the walls only."""
+    """The extremes (the least lift allowed, the most everywhere) both lose to a simple
+    schedule: a moderate uniform lift."""
 
     def episode_return(action, seed):
         env = gym.make(MIXING)
@@ -195,9 +196,9 @@ def test_mixing_is_a_real_control_problem():
             done = terminated or truncated
         return total
 
-    inverse = np.array([1, -1, -1, -1, 1], np.float32)
+    moderate = np.full(5, -0.5, np.float32)
     for seed in (0, 1):
-        best = episode_return(inverse, seed)
+        best = episode_return(moderate, seed)
         assert best > episode_return(-np.ones(5, np.float32), seed)
         assert best > episode_return(np.ones(5, np.float32), seed)
 

@@ -29,7 +29,8 @@ lift_profiles = st.one_of(
             [0] * WIDTH,
             [HEADROOM, 0] * (WIDTH // 2),  # alternating columns
             [0] * (WIDTH // 2) + [HEADROOM] * (WIDTH - WIDTH // 2),  # a step
-            [1] * WIDTH,  # odd lifts need the half-cell shift
+            [1] * WIDTH,  # odd lifts are rounded to even ones at random
+            [3] * WIDTH,
         ]
     ),
 )

@@ -90,3 +90,37 @@ def test_metrics_on_a_simulated_bed():
     assert metrics.intruder_diameter(snap) == 6
     assert 0.8 < metrics.packing_fraction(snap) <= 1.0
     assert 14 <= metrics.bed_height(snap) <= 20  # 924 cells over 55 columns, loosely packed
+
+
+def moved(before: dict, moves: dict[int, tuple[int, int]]) -> dict:
+    """A copy of a snapshot whose particles ``moves`` maps to new grid centres (the grid is
+    not redrawn: band_displacement reads the centres, and the cells from ``before``)."""
+    after = {k: np.array(v, copy=True) if isinstance(v, np.ndarray) else v
+             for k, v in before.items()}  # fmt: skip
+    for p, centre in moves.items():
+        after["particle_centre"][p] = centre
+    return after
+
+
+def test_band_displacement_of_hand_made_moves():
+    # grid rows 1-2: s A A s (A: one 4-cell intruder, centre in inner column 1); row 3: s s s s
+    snap = bed(["ssss", "sAAs", "sAAs"])
+    centre = snap["particle_centre"]
+    ids = {tuple(c): p for p, c in enumerate(centre.tolist())}
+    intruder = int(metrics.intruder_ids(snap)[0])
+    # the three grains of inner column 0 rise 3 rows: that band moves 3, the others nothing
+    left = [ids[(1, 1)], ids[(2, 1)], ids[(3, 1)]]
+    after = moved(snap, {p: (centre[p, 0] + 3, 1) for p in left})
+    assert metrics.band_displacement(snap, after, [(0, 1), (1, 3), (3, 4)]).tolist() == [
+        3.0, 0.0, 0.0
+    ]  # fmt: skip
+    # band (1, 3): the intruder rises 1 row, the grains above it (grid (3, 2), (3, 3)) sink 2:
+    # no mass moves, (4 * 1 - 2 - 2) / 6 = 0, though the particles' mean is (1 - 4) / 3 = -1
+    moves = {intruder: (centre[intruder, 0] + 1, centre[intruder, 1])}
+    moves |= {ids[(3, 2)]: (1, 2), ids[(3, 3)]: (1, 3)}
+    after = moved(snap, moves)
+    assert metrics.band_displacement(snap, after, [(1, 3)])[0] == pytest.approx(0.0)
+    assert metrics.band_displacement(snap, after, [(1, 3)], by_mass=False)[0] == pytest.approx(-1)
+    assert np.isnan(metrics.band_displacement(snap, snap, [(4, 5)])[0])  # an empty band
+    with pytest.raises(ValueError, match="bands"):
+        metrics.band_displacement(snap, snap, [(2, 2)])

@@ -57,7 +57,9 @@ def _reproduce(args: argparse.Namespace) -> int:
     figures = list(reproduce.FIGURES) if args.figure == "all" else [args.figure]
     if args.seeds < 1 or args.max_cycles < 1:
         raise ValueError("--seeds and --max-cycles: expected positive integers")
-    path = reproduce.reproduce(figures, args.seeds, args.max_cycles, Path(args.out))
+    path = reproduce.reproduce(
+        figures, args.seeds, args.max_cycles, Path(args.out), seed_set=args.seed_set
+    )
     print(f"wrote {path}")
     return 0
 
@@ -88,9 +90,12 @@ def build_parser() -> argparse.ArgumentParser:
     sim.set_defaults(run=_simulate)
     rep = sub.add_parser("reproduce", help="the paper's figures beside the model's results")
     rep.add_argument("figure", nargs="?", default="all",
-                     choices=["fig11", "fig12", "fig14", "fig15", "fig16", "calibration",
-                              "all"])  # fmt: skip
-    rep.add_argument("--seeds", type=int, default=8, help="seeds 0..N-1 per scenario")
+                     choices=["fig11", "fig12", "fig14", "fig15", "fig16", "controls",
+                              "calibration", "all"])  # fmt: skip
+    rep.add_argument("--seeds", type=int, default=8,
+                     help="seeds per scenario: the first N of the seed set")  # fmt: skip
+    rep.add_argument("--seed-set", choices=["test", "calibration"], default="test",
+                     help="the figures' seeds (default test: seg_env.seeds)")  # fmt: skip
     rep.add_argument("--max-cycles", type=int, default=200, help="cycle cap (censoring)")
     rep.add_argument("--out", default="docs", help="folder of reproduction.md (default docs)")
     rep.set_defaults(run=_reproduce)

@@ -30,6 +30,9 @@ from seg_env.scenario import Scenario, load_scenario
 WALL_COLUMNS = 5  # the wall band of the tracers
 CONTROL_SCENARIOS = ("fig14_medium", "pile_small")
 CONTROL_AMPLITUDES = (1, 2, 3, 4, 5)
+CONTROL_CYCLES = 100
+#: test seeds per scenario (the first N of ``seg_env.seeds.TEST_SEEDS``; at least 16)
+CONTROL_SEEDS = {"fig14_medium": 32, "pile_small": 16}
 
 
 @dataclass(frozen=True)
@@ -133,11 +136,12 @@ def within(value: float, stderr: float, k: float = 2.0) -> bool:
     return abs(value) <= k * (0.0 if math.isnan(stderr) else stderr)
 
 
-def control_markdown(summaries: list[ControlSummary], cycles: int, seeds: range) -> str:
-    """The control table of docs/reproduction.md."""
+def control_markdown(summaries: list[ControlSummary], cycles: int, seeds: dict) -> str:
+    """The control table of docs/reproduction.md; ``seeds``: test seeds per scenario."""
+    counts = ", ".join(f"`{name}` {n}" for name, n in seeds.items())
     lines = ["## Control: a uniform lift shapes nothing", "",
-             f"Every column lifted by the same h for {cycles} cycles from the initial bed, test "
-             f"seeds {seeds.start}..{seeds.stop - 1} ({len(seeds)}); means over the seeds ± "
+             f"Every column lifted by the same h for {cycles} cycles from the initial bed, on "
+             f"the first test seeds from 1000 ({counts}); means over the seeds ± "
              "standard error. Heap: growth of the middle third's surface over the outer "
              "thirds'. Centre / wall: mean vertical displacement of the mass that started in the "
              f"middle third / the {WALL_COLUMNS} columns by each wall (`band_displacement`). "

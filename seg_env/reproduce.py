@@ -1,8 +1,11 @@
-"""`seg-env reproduce`: the paper's Figs 11, 12, 14, 15 and 16 beside the model's results.
+"""`seg-env reproduce`: the paper's Figs 11, 12, 14, 15 and 16 beside the model's results,
+and the uniform-lift control.
 
 Every number in the written document comes from the runs made here, over fixed seed sets
-(seeds 0 .. N-1 of each scenario). Runs that never reach segregation are censored at the cycle
-cap and reported as such ("> cap" and a count), never dropped.
+(:mod:`seg_env.seeds`): the figures and the control on the test seeds (by default; the first N
+of them), the calibration tables on the calibration seeds 0..N-1. Runs that never reach
+segregation are censored at the cycle cap and reported as such ("> cap" and a count), never
+dropped.
 """
 
 from __future__ import annotations
@@ -16,10 +19,22 @@ from typing import Any
 import numpy as np
 
 from seg_env import metrics, render
+from seg_env.controls import (
+    CONTROL_AMPLITUDES,
+    CONTROL_CYCLES,
+    CONTROL_SCENARIOS,
+    CONTROL_SEEDS,
+    control_markdown,
+    control_summary,
+    pooled,
+)
 from seg_env.engine import Simulation
 from seg_env.scenario import Dynamics, Scenario, load_scenario
+from seg_env.seeds import CALIBRATION_SEEDS, first_test_seeds
 
-FIGURES = ("fig11", "fig12", "fig14", "fig15", "fig16", "calibration")
+SEED_SETS = ("test", "calibration")
+
+FIGURES = ("fig11", "fig12", "fig14", "fig15", "fig16", "controls", "calibration")
 #: The calibrated dynamics (docs/model.md, "Calibration"), the defaults: every run here uses them.
 CALIBRATED = {"fall": Dynamics.fall, "fall_jitter": Dynamics.fall_jitter}
 #: The paper's uniform lift (Fig 12): an even amplitude, so a true translation on this lattice.
@@ -153,7 +168,7 @@ def finish_plot(fig: Any, ax: Any, xlabel: str, ylabel: str, title: str, path: P
     plt.close(fig)
 
 
-def fig11(seeds: int, images: Path) -> str:
+def fig11(seeds: range, images: Path) -> str:
     lines = ["## Fig 11: piles of small, medium and large particles", "",
              "Paper: the small particles pack densely; piles of medium and large particles are "
              "partly packed, with voids between particles.", "",
@@ -163,10 +178,10 @@ def fig11(seeds: int, images: Path) -> str:
     pictures = []
     for name in ("pile_small", "pile_medium", "pile_large"):
         values = []
-        for seed in range(seeds):
+        for seed in seeds:
             snap = Simulation(calibrated(name), seed=seed).snapshot()
             values.append(metrics.packing_fraction(snap))
-            if seed == 0:
+            if seed == seeds[0]:
                 pictures.append(save_frame(snap, images / f"fig11_{name}.png"))
         packing[name] = float(np.mean(values))
         lines.append(f"| `{name}` | {packing[name]:.3f} | "
@@ -211,7 +226,7 @@ def fig12_heights(
     return heights, sim.snapshot()
 
 
-def fig12(seeds: int, cycles: int, images: Path) -> str:
+def fig12(seeds: range, cycles: int, images: Path) -> str:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -219,15 +234,16 @@ def fig12(seeds: int, cycles: int, images: Path) -> str:
 
     checkpoints = tuple(sorted({0, cycles // 8, cycles // 4, cycles // 2, cycles}))
     runs = []
-    for seed in range(seeds):
+    for seed in seeds:
         heights, final = fig12_heights(seed, checkpoints)
         runs.append(heights)
-        if seed == 0:
+        if seed == seeds[0]:
             picture = save_frame(final, images / "fig12_final.png")
     lines = ["## Fig 12: no wall friction (uniform h = 4)", "",
              "Paper: the medium particles split into a group that rises to the surface and a "
              "group that stays at the bottom.", "",
-             f"Ours, over {seeds} seeds ({runs[0][0].size * seeds} intruders); heights are "
+             f"Ours, over {len(seeds)} seeds ({runs[0][0].size * len(seeds)} intruders); heights "
+             "are "
              "intruder centres over the mean bed height; \"two groups\" is "
              "`seg_env.reproduce.two_groups` (at least 5 % in the lowest fifth, at least half in "
              "the upper half, and the band 0.2-0.5 under half as dense as the bottom group):", "",
@@ -243,7 +259,8 @@ def fig12(seeds: int, cycles: int, images: Path) -> str:
             ax.hist(z, bins=20, range=(0, 1.3), histtype="step", linewidth=1.5,
                     label=f"cycle {k}")  # fmt: skip
     finish_plot(fig, ax, "intruder centre height / bed height", "intruders",
-                f"fig12_no_friction, {seeds} seeds", images / "fig12_histogram.png")  # fmt: skip
+                f"fig12_no_friction, {len(seeds)} seeds",
+                images / "fig12_histogram.png")  # fmt: skip
     final = two_groups(np.concatenate([run[cycles] for run in runs]))
     verdict = ("reproduced: after the last cycle a group still lies on the floor, apart from "
                "the risen one" if final else "not reproduced: no group stays at the bottom "
@@ -258,13 +275,13 @@ def fig12(seeds: int, cycles: int, images: Path) -> str:
     return "\n".join(lines)
 
 
-def fig14_15(name: str, figure: str, seeds: int, cycles: int, images: Path) -> tuple[str, list]:
+def fig14_15(name: str, figure: str, seeds: range, cycles: int, images: Path) -> tuple[str, list]:
     scenario = calibrated(name)
-    runs = [run_until(scenario, s, cycles, stop_at_t_all=False) for s in range(seeds)]
+    runs = [run_until(scenario, s, cycles, stop_at_t_all=False) for s in seeds]
     h = int(scenario.container.profile.amplitude)
     flat = {
         a: [run_until(scenario.with_profile(shape="uniform", amplitude=a), s, cycles, False)
-            for s in range(seeds)]
+            for s in seeds]
         for a in sorted({h, UNIFORM_AMPLITUDE})
     }  # fmt: skip
     picture = save_frame(runs[0].final, images / f"{figure}_final.png")
@@ -286,7 +303,7 @@ def fig14_15(name: str, figure: str, seeds: int, cycles: int, images: Path) -> t
             "shorter segregation time than Fig 14's; no number is given"
         )
         verdict = ""  # compared with Fig 14's at the end, where both were run
-    start = np.mean([near_walls(Simulation(scenario, seed=s).snapshot()) for s in range(seeds)])
+    start = np.mean([near_walls(Simulation(scenario, seed=s).snapshot()) for s in seeds])
     end = np.mean([near_walls(r.final) for r in runs])
     text = "\n".join([
         f"## Fig {figure[3:]}: `{name}` with wall friction (h = {h} at the centre)", "",
@@ -296,17 +313,16 @@ def fig14_15(name: str, figure: str, seeds: int, cycles: int, images: Path) -> t
         f"- heap (`run_until`: growth of the middle third's mean surface over the outer "
         f"thirds', in rows, over columns topped by a small particle, from the initial bed to "
         f"the last quarter of {cycles} cycles; mean over seeds): {heap:.1f} with wall "
-        f"friction, {heap_flat}. An odd uniform lift is not a translation at the walls on "
-        "this lattice (docs/model.md, Excitation) and heaps a little; the paper's uniform lift "
-        f"(Fig 12) is the even h = {UNIFORM_AMPLITUDE}.",
+        f"friction, {heap_flat} (a uniform lift of any h is a translation: see the "
+        "control section).",
         f"- at the walls (`near_walls`: intruder centres within {WALL_BAND} columns of a "
         f"wall): {start:.0%} of the intruders at the start, {end:.0%} after {cycles} cycles",
-        "", f"![final bed, seed 0](images/{picture})", "",
+        "", f"![final bed, seed {seeds[0]}](images/{picture})", "",
     ])  # fmt: skip
     return text, t_all
 
 
-def fig16(seeds: int, cycles: int, images: Path) -> str:
+def fig16(seeds: range, cycles: int, images: Path) -> str:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -322,7 +338,7 @@ def fig16(seeds: int, cycles: int, images: Path) -> str:
         xs, mids, lows, highs = [], [], [], []
         for h in range(1, 6):
             sc = calibrated(name).with_profile(amplitude=h)
-            times = t_all_times(sc, range(seeds), cycles)
+            times = t_all_times(sc, seeds, cycles)
             values = np.array([t if t is not None else cycles for t in times], float)
             xs.append(h + (k - 0.5) * 0.1)
             mids.append(np.median(values))
@@ -335,7 +351,7 @@ def fig16(seeds: int, cycles: int, images: Path) -> str:
     for h in range(1, 6):
         lines.append(f"| {h} | {medians[('fig14_medium', h)]} | {medians[('fig15_large', h)]} |")
     finish_plot(fig, ax, "lift amplitude h (rows at the centre)", "T_all (median, IQR; capped)",
-                f"{seeds} seeds, cap {cycles} cycles", images / "fig16.png")  # fmt: skip
+                f"{len(seeds)} seeds, cap {cycles} cycles", images / "fig16.png")  # fmt: skip
     lines.append("")
     for name in ("fig14_medium", "fig15_large"):
         faster = [sooner(raw[(name, h + 1)], raw[(name, h)], cycles) for h in range(1, 5)]
@@ -354,14 +370,14 @@ def fig16(seeds: int, cycles: int, images: Path) -> str:
     return "\n".join(lines)
 
 
-def calibration(seeds: int, cycles: int) -> str:
+def calibration(seeds: range, cycles: int) -> str:
     """The calibration of ``dynamics.fall`` and ``fall_jitter`` (each value's Fig 12, 14 and 15
     results), and of the lift profile's shape (Fig 16's amplitudes for two shapes)."""
     lines = ["## Calibration: `dynamics.fall`, `dynamics.fall_jitter`, the lift profile", "",
              "The paper's synchronous update, and the rigid fall with each value of "
              "`fall_jitter` (docs/model.md, Calibration): "
              f"median T_all of `fig14_medium` and `fig15_large` and Fig 12's split after "
-             f"{cycles} cycles, seeds 0..{seeds - 1}.", "",
+             f"{cycles} cycles, calibration seeds {seeds.start}..{seeds.stop - 1}.", "",
              "| fall, fall_jitter | fig14 T_all | fig15 T_all | fig12: lowest fifth "
              "| fig12: two groups |",
              "| --- | --- | --- | ---: | --- |"]  # fmt: skip
@@ -372,11 +388,9 @@ def calibration(seeds: int, cycles: int) -> str:
         cells = []
         for name in ("fig14_medium", "fig15_large"):
             sc = calibrated(name, **dynamics)
-            times = t_all_times(sc, range(seeds), cycles)
+            times = t_all_times(sc, seeds, cycles)
             cells.append(f"{median_censored(times, cycles)} ({count_censored(times)} censored)")
-        z = np.concatenate(
-            [fig12_heights(s, (cycles,), **dynamics)[0][cycles] for s in range(seeds)]
-        )
+        z = np.concatenate([fig12_heights(s, (cycles,), **dynamics)[0][cycles] for s in seeds])
         lines.append(f"| {label} | {cells[0]} | {cells[1]} | {np.mean(z < 0.2):.0%} | "
                      f"{'yes' if two_groups(z) else 'no'} |")  # fmt: skip
     lines += [
@@ -391,32 +405,60 @@ def calibration(seeds: int, cycles: int) -> str:
         cells = []
         for h in range(2, 6):
             sc = calibrated("fig14_medium").with_profile(shape=shape, amplitude=h)
-            times = t_all_times(sc, range(seeds), cycles)
+            times = t_all_times(sc, seeds, cycles)
             cells.append(f"{median_censored(times, cycles)} ({count_censored(times)} censored)")
         lines.append(f"| `{shape}` | {' | '.join(cells)} |")
     return "\n".join(lines + [""])
 
 
-def reproduce(figures: list[str], seeds: int, cycles: int, out: Path) -> Path:
-    """Run the figures' experiments and write ``out/reproduction.md`` with its pictures."""
+def controls(cycles: int) -> str:
+    """The uniform-lift control on the test seeds (:mod:`seg_env.controls`)."""
+    rows = [
+        control_summary(name, h, first_test_seeds(CONTROL_SEEDS[name]), cycles)
+        for name in CONTROL_SCENARIOS
+        for h in CONTROL_AMPLITUDES
+    ]
+    lines = [control_markdown(rows, cycles, CONTROL_SEEDS)]
+    for name in CONTROL_SCENARIOS:
+        group = [r for r in rows if r.scenario == name]
+        for measure in ("left_minus_right", "intruder_split"):
+            mean, err = pooled(group, measure)
+            if np.isfinite(mean):
+                lines.append(f"- `{name}`, {measure.replace('_', ' ')} pooled over h: "
+                             f"{mean:+.3f} ± {err:.3f}")  # fmt: skip
+    return "\n".join(lines + [""])
+
+
+def reproduce(
+    figures: list[str], seeds: int, cycles: int, out: Path, seed_set: str = "test"
+) -> Path:
+    """Run the figures' experiments and write ``out/reproduction.md`` with its pictures: the
+    figures on the first ``seeds`` of ``seed_set`` ("test", the default, or "calibration"),
+    the calibration tables on calibration seeds 0..``seeds`` - 1."""
+    if seed_set not in SEED_SETS:
+        raise ValueError(f"seed_set: got {seed_set!r}, expected one of {list(SEED_SETS)}")
+    chosen = first_test_seeds(seeds) if seed_set == "test" else CALIBRATION_SEEDS[:seeds]
     images = out / "images"
     images.mkdir(parents=True, exist_ok=True)
     which = "all" if list(figures) == list(FIGURES) else " ".join(figures)
     parts = ["# Reproduction of the paper's figures", "",
              f"Written by `seg-env reproduce {which} --seeds {seeds} "
-             f"--max-cycles {cycles}`; every number below comes from that command. The runs "
-             f"use the calibrated dynamics `{CALIBRATED}`, the defaults (docs/model.md, "
-             "Calibration), except the comparisons of the Calibration section. Seeds "
-             f"0..{seeds - 1} of each scenario; runs that never reach segregation are censored "
-             f"at {cycles} cycles (\"> {cycles}\").", ""]  # fmt: skip
+             f"--max-cycles {cycles}" + ("" if seed_set == "test" else f" --seed-set {seed_set}")
+             + "`; every number below comes from that command. The runs "
+             f"use the default dynamics `{CALIBRATED}` (docs/model.md), except the comparisons "
+             f"of the Calibration section. Figures: {seed_set} seeds {chosen.start}.."
+             f"{chosen.stop - 1} of each scenario (`seg_env.seeds`: no parameter was chosen on "
+             "the test seeds); calibration tables: calibration seeds "
+             f"0..{seeds - 1}. Runs that never reach segregation are censored at {cycles} "
+             f"cycles (\"> {cycles}\").", ""]  # fmt: skip
     if "fig11" in figures:
-        parts.append(fig11(seeds, images))
+        parts.append(fig11(chosen, images))
     if "fig12" in figures:
-        parts.append(fig12(seeds, cycles, images))
+        parts.append(fig12(chosen, cycles, images))
     both = {}
     for fig, name in (("fig14", "fig14_medium"), ("fig15", "fig15_large")):
         if fig in figures:
-            text, both[name] = fig14_15(name, fig, seeds, cycles, images)
+            text, both[name] = fig14_15(name, fig, chosen, cycles, images)
             parts.append(text)
     if len(both) == 2:
         m, g = both["fig14_medium"], both["fig15_large"]
@@ -426,9 +468,11 @@ def reproduce(figures: list[str], seeds: int, cycles: int, out: Path) -> Path:
                   f"{'sooner' if sooner(g, m, cycles) else 'not sooner'} at every cycle "
                   "(`sooner`).", ""]  # fmt: skip
     if "fig16" in figures:
-        parts.append(fig16(seeds, cycles, images))
+        parts.append(fig16(chosen, cycles, images))
+    if "controls" in figures:
+        parts.append(controls(CONTROL_CYCLES))
     if "calibration" in figures:
-        parts.append(calibration(seeds, cycles))
+        parts.append(calibration(CALIBRATION_SEEDS[:seeds], cycles))
     path = out / "reproduction.md"
     path.write_text("\n".join(parts))
     return path

@@ -11,17 +11,24 @@ import numpy as np
 import pytest
 
 from seg_env import load_scenario
-from seg_env.controls import CONTROL_AMPLITUDES, control_summary, pooled, within
+from seg_env.controls import (
+    CONTROL_AMPLITUDES,
+    CONTROL_CYCLES,
+    CONTROL_SEEDS,
+    control_summary,
+    pooled,
+    within,
+)
 from seg_env.engine.lift import even_lift
 from seg_env.engine.rng import seed_stream
 from seg_env.seeds import CALIBRATION_SEEDS, TEST_SEEDS, first_test_seeds
 
-CYCLES = 100
+CYCLES = CONTROL_CYCLES
 # two-sided normal quantiles at 5 % shared by (Bonferroni) the 3 pooled left/right
 # comparisons (surface of 2 scenarios, intruder split of 1) and by the 15 per-h ones
 Z_POOLED = 2.39
 Z_EACH = 2.94
-SEEDS = {"fig14_medium": first_test_seeds(32), "pile_small": first_test_seeds(16)}
+SEEDS = {name: first_test_seeds(n) for name, n in CONTROL_SEEDS.items()}
 
 
 @pytest.fixture(scope="module")

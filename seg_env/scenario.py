@@ -53,6 +53,13 @@ class FrictionProfile:
     edge_ratio: float = 0.34  # lift at the walls / lift at the centre
     wall_layer: int = 4  # columns next to each wall that friction holds back (wall_layer only)
 
+    def __post_init__(self) -> None:
+        if self.shape not in PROFILE_SHAPES:
+            raise _fail("", "container.profile.shape", self.shape, f"one of {PROFILE_SHAPES}")
+        _int("", "container.profile.amplitude", self.amplitude, minimum=0)
+        _float("", "container.profile.edge_ratio", self.edge_ratio, 0.0, 1.0)
+        _int("", "container.profile.wall_layer", self.wall_layer, minimum=1)
+
     def attenuation(self, width: int) -> np.ndarray:
         """Factor in [edge_ratio, 1] per inner column, shape ``(width,)`` float64."""
         u = (np.arange(width) + 0.5 - width / 2.0) / (width / 2.0)  # -1 .. 1 across the width
@@ -86,6 +93,14 @@ class Container:
     headroom: int = 10  # empty rows above the inner height; bounds every lift
     profile: FrictionProfile = field(default_factory=FrictionProfile)
 
+    def __post_init__(self) -> None:
+        _int("", "container.width", self.width)
+        _int("", "container.height", self.height)
+        _int("", "container.headroom", self.headroom)
+        if not isinstance(self.profile, FrictionProfile):
+            raise _fail("", "container.profile", self.profile, "a FrictionProfile")
+        _check_profile(self.profile, self.width, self.headroom, "")
+
 
 @dataclass(frozen=True)
 class ParticleGroup:
@@ -96,6 +111,16 @@ class ParticleGroup:
     r2: int
     count: int
     positions: tuple[tuple[int, int], ...] | None = None  # inner (row, col) of centres
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.species, str) or not self.species:
+            raise _fail("", "particles.species", self.species, "a species name")
+        _int("", f"particles[{self.species}].species_id", self.species_id)
+        _int("", f"particles[{self.species}].r2", self.r2, minimum=0)
+        _int("", f"particles[{self.species}].count", self.count)
+        if self.positions is not None and len(self.positions) != self.count:
+            raise _fail("", f"particles[{self.species}].count", self.count,
+                        f"{len(self.positions)} (the positions)")  # fmt: skip
 
     @property
     def cells(self) -> int:
@@ -111,6 +136,12 @@ class InitialState:
     pour_rate: int = 8  # particles dropped per sub-step
     max_substeps: int = 200_000  # cap on the sub-steps of making the bed
 
+    def __post_init__(self) -> None:
+        if self.method not in INITIAL_METHODS:
+            raise _fail("", "initial.method", self.method, f"one of {INITIAL_METHODS}")
+        _int("", "initial.pour_rate", self.pour_rate)
+        _int("", "initial.max_substeps", self.max_substeps)
+
 
 @dataclass(frozen=True)
 class Dynamics:
@@ -123,6 +154,16 @@ class Dynamics:
     fall_jitter: float = 0.0  # rigid fall only: probability of a random SW/SE step (off)
     quiet_substeps: int = 3  # K: a cycle ends after K sub-steps in which nothing moved
     max_substeps: int = 2000  # cap on the sub-steps of one cycle
+
+    def __post_init__(self) -> None:
+        _float("", "dynamics.restitution", self.restitution, 0.0, 1.0)
+        _float("", "dynamics.friction", self.friction, 0.0, 1.0)
+        _int("", "dynamics.max_speed", self.max_speed)
+        if self.fall not in FALL_MODES:
+            raise _fail("", "dynamics.fall", self.fall, f"one of {FALL_MODES}")
+        _float("", "dynamics.fall_jitter", self.fall_jitter, 0.0, 1.0)
+        _int("", "dynamics.quiet_substeps", self.quiet_substeps)
+        _int("", "dynamics.max_substeps", self.max_substeps)
 
 
 @dataclass(frozen=True)
@@ -138,6 +179,24 @@ class Scenario:
     description: str = ""
     source: str = "<dict>"
 
+    def __post_init__(self) -> None:
+        for name, value, cls in (("container", self.container, Container),
+                                 ("initial", self.initial, InitialState),
+                                 ("dynamics", self.dynamics, Dynamics)):  # fmt: skip
+            if not isinstance(value, cls):
+                raise _fail(self.source, name, value, f"a {cls.__name__}")
+        if not isinstance(self.name, str):
+            raise _fail(self.source, "name", self.name, "a string")
+        if not self.particles or not all(isinstance(g, ParticleGroup) for g in self.particles):
+            raise _fail(self.source, "particles", self.particles, "ParticleGroups")
+        _check_fit(self.source, self.container, self.particles)
+        if self.initial.method == "explicit":
+            for i, g in enumerate(self.particles):
+                if g.positions is None:
+                    raise _fail(self.source, f"particles[{i}].positions", None,
+                                "positions (explicit)")  # fmt: skip
+        _int(self.source, "cycles", self.cycles, minimum=0)
+
     @property
     def n_particles(self) -> int:
         """Number of particles of all species."""
@@ -148,9 +207,9 @@ class Scenario:
         return self.container.profile.lift(self.container.width, amplitude)
 
     def with_profile(self, **changes: Any) -> Scenario:
-        """A copy with the friction profile's fields changed (shape, amplitude, edge_ratio)."""
+        """A copy with the friction profile's fields changed (shape, amplitude, edge_ratio);
+        every dataclass checks itself, so a bad value is a ValueError here too."""
         profile = dataclasses.replace(self.container.profile, **changes)
-        _check_profile(profile, self.container.width, self.container.headroom, self.source)
         container = dataclasses.replace(self.container, profile=profile)
         return dataclasses.replace(self, container=container)
 
@@ -159,7 +218,8 @@ class Scenario:
 
 
 def _fail(source: str, name: str, value: Any, expected: str) -> ValueError:
-    return ValueError(f"{source}: {name}: got {value!r}, expected {expected}")
+    where = f"{source}: " if source else ""
+    return ValueError(f"{where}{name}: got {value!r}, expected {expected}")
 
 
 def _int(source: str, name: str, value: Any, minimum: int = 1) -> int:
@@ -191,32 +251,31 @@ def _fields(cls: type) -> tuple[str, ...]:
 
 
 def _check_profile(profile: FrictionProfile, width: int, headroom: int, source: str) -> None:
-    if profile.shape not in PROFILE_SHAPES:
-        raise _fail(source, "container.profile.shape", profile.shape, f"one of {PROFILE_SHAPES}")
-    _int(source, "container.profile.amplitude", profile.amplitude, minimum=0)
+    """The profile's checks that need its container (its own fields check themselves)."""
     if profile.amplitude > headroom:
-        raise _fail(
-            source,
-            "container.profile.amplitude",
-            profile.amplitude,
-            f"a lift of at most the headroom, {headroom} rows",
-        )
-    _float(source, "container.profile.edge_ratio", profile.edge_ratio, 0.0, 1.0)
-    _int(source, "container.profile.wall_layer", profile.wall_layer, minimum=1)
+        raise _fail(source, "container.profile.amplitude", profile.amplitude,
+                    f"a lift of at most the headroom, {headroom} rows")  # fmt: skip
     if profile.shape == "wall_layer" and 2 * profile.wall_layer > width:
         raise _fail(source, "container.profile.wall_layer", profile.wall_layer,
                     f"at most half the width, {width // 2} columns")  # fmt: skip
 
 
+def _build(where: str, cls: type, **fields: Any) -> Any:
+    """``cls(**fields)``, its own ValueError prefixed with ``where`` (the source file)."""
+    try:
+        return cls(**fields)
+    except ValueError as err:
+        if where and not str(err).startswith(f"{where}: "):
+            raise ValueError(f"{where}: {err}") from None
+        raise
+
+
 def _container(source: str, raw: Any) -> Container:
     data = _mapping(source, "container", raw, _fields(Container))
-    width = _int(source, "container.width", data.get("width", Container.width))
-    height = _int(source, "container.height", data.get("height", Container.height))
-    headroom = _int(source, "container.headroom", data.get("headroom", Container.headroom))
-    pdata = _mapping(source, "container.profile", data.get("profile"), _fields(FrictionProfile))
-    profile = FrictionProfile(**pdata)
-    _check_profile(profile, width, headroom, source)
-    return Container(width=width, height=height, headroom=headroom, profile=profile)
+    pdata = _mapping(source, "container.profile", data.pop("profile", None),
+                     _fields(FrictionProfile))  # fmt: skip
+    profile = _build(source, FrictionProfile, **pdata)
+    return _build(source, Container, **data, profile=profile)
 
 
 def _groups(source: str, raw: Any) -> tuple[ParticleGroup, ...]:
@@ -263,7 +322,8 @@ def _groups(source: str, raw: Any) -> tuple[ParticleGroup, ...]:
                 raise _fail(source, f"{name}.count", count, f"{len(positions)} (the positions)")
         else:
             count = _int(source, f"{name}.count", data.get("count"))
-        groups.append(ParticleGroup(species, species_id, r2, count, positions))
+        groups.append(_build(source, ParticleGroup, species=species, species_id=species_id,
+                             r2=r2, count=count, positions=positions))  # fmt: skip
     return tuple(groups)
 
 
@@ -286,44 +346,24 @@ def _check_fit(source: str, container: Container, groups: tuple[ParticleGroup, .
 
 
 def scenario_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Scenario:
-    """Build and validate a :class:`Scenario` from a mapping (the parsed YAML)."""
+    """Build a :class:`Scenario` from a mapping (the parsed YAML); every dataclass validates
+    itself in ``__post_init__``, and the errors name the source."""
     top = _mapping(source, "", data, _fields(Scenario)[:-1])
     name = top.get("name", Path(source).stem if source != "<dict>" else "custom")
-    if not isinstance(name, str):
-        raise _fail(source, "name", name, "a string")
     container = _container(source, top.get("container"))
     groups = _groups(source, top.get("particles"))
-    _check_fit(source, container, groups)
     idata = _mapping(source, "initial", top.get("initial"), _fields(InitialState))
-    initial = InitialState(**idata)
-    if initial.method not in INITIAL_METHODS:
-        raise _fail(source, "initial.method", initial.method, f"one of {INITIAL_METHODS}")
-    _int(source, "initial.pour_rate", initial.pour_rate)
-    _int(source, "initial.max_substeps", initial.max_substeps)
-    if initial.method == "explicit":
-        for i, g in enumerate(groups):
-            if g.positions is None:
-                raise _fail(source, f"particles[{i}].positions", None, "positions (explicit)")
     ddata = _mapping(source, "dynamics", top.get("dynamics"), _fields(Dynamics))
-    dynamics = Dynamics(**ddata)
-    _float(source, "dynamics.restitution", dynamics.restitution, 0.0, 1.0)
-    _float(source, "dynamics.friction", dynamics.friction, 0.0, 1.0)
-    _int(source, "dynamics.max_speed", dynamics.max_speed)
-    if dynamics.fall not in FALL_MODES:
-        raise _fail(source, "dynamics.fall", dynamics.fall, f"one of {FALL_MODES}")
-    _float(source, "dynamics.fall_jitter", dynamics.fall_jitter, 0.0, 1.0)
-    _int(source, "dynamics.quiet_substeps", dynamics.quiet_substeps)
-    _int(source, "dynamics.max_substeps", dynamics.max_substeps)
-    cycles = _int(source, "cycles", top.get("cycles", Scenario.cycles), minimum=0)
-    description = top.get("description", "")
-    return Scenario(
+    return _build(
+        source,
+        Scenario,
         name=name,
         container=container,
         particles=groups,
-        initial=initial,
-        dynamics=dynamics,
-        cycles=cycles,
-        description=str(description),
+        initial=_build(source, InitialState, **idata),
+        dynamics=_build(source, Dynamics, **ddata),
+        cycles=top.get("cycles", Scenario.cycles),
+        description=str(top.get("description", "")),
         source=source,
     )
 

@@ -1,11 +1,12 @@
 import copy
+import dataclasses
 import re
 
 import numpy as np
 import pytest
 
 from seg_env import available_scenarios, load_scenario
-from seg_env.scenario import scenario_dir
+from seg_env.scenario import Container, scenario_dir
 
 PAPER = [
     "fig12_no_friction",
@@ -120,3 +121,28 @@ def test_unknown_scenario_lists_the_available_ones():
     with pytest.raises(ValueError, match=re.escape("fig14_medium")) as info:
         load_scenario("fig99")
     assert "'fig99'" in str(info.value)
+
+
+@pytest.mark.parametrize(
+    ("make", "field"),
+    [
+        (lambda sc: dataclasses.replace(sc.dynamics, restitution=2.0), "dynamics.restitution"),
+        (lambda sc: dataclasses.replace(sc.dynamics, fall="sideways"), "dynamics.fall"),
+        (lambda sc: dataclasses.replace(sc.dynamics, fall_jitter=-0.1), "dynamics.fall_jitter"),
+        (lambda sc: dataclasses.replace(sc.initial, method="sprinkle"), "initial.method"),
+        (lambda sc: sc.with_profile(amplitude=99), "container.profile.amplitude"),
+        (lambda sc: sc.with_profile(shape="zigzag"), "container.profile.shape"),
+        (lambda sc: dataclasses.replace(sc.container, width=0), "container.width"),
+        (lambda sc: dataclasses.replace(sc.container, height=5), "particles"),
+        (lambda sc: dataclasses.replace(sc, cycles=-1), "cycles"),
+        (lambda sc: dataclasses.replace(sc.particles[0], count=0), "count"),
+    ],
+)
+def test_dataclasses_replace_cannot_bypass_the_checks(make, field):
+    """Every dataclass validates itself in __post_init__, so a copy made with
+    dataclasses.replace (as reproduce and the benchmarks do) is checked too."""
+    sc = load_scenario("fig14_medium")
+    with pytest.raises(ValueError, match=re.escape(field)):
+        built = make(sc)
+        if isinstance(built, Container):  # a container is checked again inside a scenario
+            dataclasses.replace(sc, container=built)

@@ -57,12 +57,15 @@ def test_invariants_over_a_long_run_of_the_paper_scenario():
         check_invariants(sim, walls, cells)
 
 
-@settings(deadline=None, max_examples=25)
-@given(seed=st.integers(0, 3), jitter=st.sampled_from([0.0, 0.05, 1.0]),
+@settings(deadline=None, max_examples=30)
+@given(seed=st.integers(0, 3),
+       dynamics=st.sampled_from([{"fall": "rigid", "fall_jitter": 0.05},
+                                 {"fall": "rigid", "fall_jitter": 1.0},
+                                 {"fall": "synchronous"}]),
        profiles=st.lists(lift_profiles, min_size=1, max_size=5))  # fmt: skip
-def test_invariants_hold_with_the_rigid_fall(seed, jitter, profiles):
+def test_invariants_hold_with_either_fall(seed, dynamics, profiles):
     data = copy.deepcopy(SMALL_MIXED)
-    data["dynamics"] = {"fall": "rigid", "fall_jitter": jitter}
+    data["dynamics"] = dynamics
     sim = Simulation(load_scenario(data), seed=seed)
     walls, cells = reference_counts(sim)
     check_invariants(sim, walls, cells)

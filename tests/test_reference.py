@@ -119,3 +119,57 @@ def test_rigid_fall_matches_the_reference(seed, jitter):
             assert at_rest == (active == 0)
             if at_rest:
                 break
+
+
+@pytest.mark.parametrize("fall", ["rigid", "synchronous"])
+@pytest.mark.parametrize(
+    ("species", "disk", "grains"),
+    [
+        ("medium", (4, 10), [(0, 10)]),  # a grain under its centre: rolls (either side)
+        ("large", (5, 10), [(0, 10)]),  # a grain at +1/2: rolls West
+        ("medium", (4, 2), [(0, 2)]),  # by the wall, on a grain under its centre
+        ("large", (12, 4), []),  # by the wall, nothing under it: comes down the wall
+        ("medium", (4, 10), [(0, 9), (0, 11)]),  # held on both sides
+    ],
+)
+def test_the_support_rule_matches_the_reference(fall, species, disk, grains):
+    """Hand-built beds of issue 11's support rule, from placement to rest, sub-step by
+    sub-step: rolls, drops and slides down a wall, in both falls."""
+    from seg_env.engine.state import Workspace, empty_lattice, place
+
+    data = {
+        "name": "support",
+        "container": {
+            "width": 21,
+            "height": 20,
+            "headroom": 4,
+            "profile": {"shape": "uniform", "amplitude": 0},
+        },  # fmt: skip
+        "particles": [
+            {"species": "small", "count": len(grains) + 1},
+            {"species": species, "count": 1},
+        ],  # fmt: skip
+        "initial": {"method": "pour"},
+        "dynamics": {"fall": fall},
+        "cycles": 0,
+    }
+    sc = load_scenario(data)
+    state = empty_lattice(sc, seed=5)
+    work = Workspace(sc, state)
+    for p, (row, col) in enumerate([*grains, (0, 20)]):
+        place(state, work.tables, p, row + 1, col + 1, "grain")
+    place(state, work.tables, len(grains) + 1, disk[0] + 1, disk[1] + 1, "disk")
+    ref = ReferenceLattice(state, species_r2(sc), sc.dynamics.restitution, sc.dynamics.friction,
+                           sc.dynamics.max_speed)  # fmt: skip
+    for k in range(300):
+        at_rest = settle(state, work, sc.dynamics, 1, 1)[2]
+        if fall == "rigid":
+            ref.substep_rigid(sc.dynamics.fall_jitter)
+        else:
+            ref.substep()
+        theirs = ref.to_state()
+        for key in STATE_FIELDS:
+            assert np.array_equal(getattr(state, key), getattr(theirs, key)), f"{key}, {k}"
+        if at_rest:
+            break
+    assert at_rest

@@ -112,10 +112,13 @@ def summarise(name: str, amplitude: int, runs: list[ControlRun]) -> ControlSumma
     )
 
 
-def control_summary(name: str, amplitude: int, seeds: range, cycles: int) -> ControlSummary:
+def control_summary(
+    scenario: Scenario | str, amplitude: int, seeds: range, cycles: int
+) -> ControlSummary:
     """:func:`control_run` over ``seeds``, summarised."""
-    scenario = load_scenario(name)
-    return summarise(name, amplitude, [control_run(scenario, amplitude, s, cycles) for s in seeds])
+    scenario = load_scenario(scenario)
+    runs = [control_run(scenario, amplitude, s, cycles) for s in seeds]
+    return summarise(scenario.name, amplitude, runs)
 
 
 def pooled(summaries: list[ControlSummary], measure: str) -> tuple[float, float]:

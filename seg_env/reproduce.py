@@ -42,7 +42,11 @@ UNIFORM_AMPLITUDE = 4
 
 
 #: The values of ``dynamics.fall_jitter`` that the calibration table compares.
-JITTERS = (0.0, 0.01, 0.02, 0.03, 0.04, 0.05, 0.1)
+JITTERS = (0.0, 0.005, 0.01, 0.02, 0.05)
+#: Halved and doubled collision parameters (the sensitivity table of the Calibration section).
+SENSITIVITY = (("restitution", (0.25, 0.5, 1.0)), ("friction", (0.1, 0.2, 0.4)))
+#: The control run of the Calibration section: pile_small, h = 2, 100 cycles.
+ROLL_PROBE = ("pile_small", 2, 100)
 
 
 def calibrated(name: str, **dynamics: float | str) -> Scenario:
@@ -370,29 +374,54 @@ def fig16(seeds: range, cycles: int, images: Path) -> str:
     return "\n".join(lines)
 
 
+def roll_probe(seeds: range, **dynamics: float | str) -> tuple[float, float]:
+    """Heap growth and centre - wall tracer displacement of the ROLL_PROBE control run."""
+    name, h, cycles = ROLL_PROBE
+    s = control_summary(calibrated(name, **dynamics), h, seeds, cycles)
+    return float(s.mean.heap), float(s.roll())
+
+
 def calibration(seeds: range, cycles: int) -> str:
-    """The calibration of ``dynamics.fall`` and ``fall_jitter`` (each value's Fig 12, 14 and 15
-    results), and of the lift profile's shape (Fig 16's amplitudes for two shapes)."""
-    lines = ["## Calibration: `dynamics.fall`, `dynamics.fall_jitter`, the lift profile", "",
+    """Each value of ``dynamics.fall`` and ``fall_jitter`` (Figs 12, 14 and 15 and the roll of
+    a uniform lift), the restitution and the friction halved and doubled, and the lift
+    profile's shape (Fig 16's amplitudes for two shapes), on calibration seeds."""
+    name, h, probe_cycles = ROLL_PROBE
+    probe = f"`{name}`, uniform h = {h}, {probe_cycles} cycles"
+    lines = ["## Calibration: the fall, `fall_jitter`, the collisions, the lift profile", "",
              "The paper's synchronous update, and the rigid fall with each value of "
              "`fall_jitter` (docs/model.md, Calibration): "
              f"median T_all of `fig14_medium` and `fig15_large` and Fig 12's split after "
-             f"{cycles} cycles, calibration seeds {seeds.start}..{seeds.stop - 1}.", "",
+             f"{cycles} cycles, and the heap and roll (centre − wall tracer displacement) of "
+             f"the control run {probe}; calibration seeds {seeds.start}..{seeds.stop - 1}.", "",
              "| fall, fall_jitter | fig14 T_all | fig15 T_all | fig12: lowest fifth "
-             "| fig12: two groups |",
-             "| --- | --- | --- | ---: | --- |"]  # fmt: skip
+             "| fig12: two groups | control heap | control roll |",
+             "| --- | --- | --- | ---: | --- | ---: | ---: |"]  # fmt: skip
     variants = [("synchronous (the paper's update)", {"fall": "synchronous"})]
-    variants += [(f"{j:g}" + (" (calibrated)" if j == CALIBRATED["fall_jitter"] else ""),
+    variants += [(f"{j:g}" + (" (default)" if j == CALIBRATED["fall_jitter"] else ""),
                   {"fall_jitter": j}) for j in JITTERS]  # fmt: skip
     for label, dynamics in variants:
         cells = []
-        for name in ("fig14_medium", "fig15_large"):
-            sc = calibrated(name, **dynamics)
+        for scenario_name in ("fig14_medium", "fig15_large"):
+            sc = calibrated(scenario_name, **dynamics)
             times = t_all_times(sc, seeds, cycles)
             cells.append(f"{median_censored(times, cycles)} ({count_censored(times)} censored)")
         z = np.concatenate([fig12_heights(s, (cycles,), **dynamics)[0][cycles] for s in seeds])
+        heap, roll = roll_probe(seeds, **dynamics)
+        split = "yes" if two_groups(z) else "no"
         lines.append(f"| {label} | {cells[0]} | {cells[1]} | {np.mean(z < 0.2):.0%} | "
-                     f"{'yes' if two_groups(z) else 'no'} |")  # fmt: skip
+                     f"{split} | {heap:+.2f} | {roll:+.2f} |")  # fmt: skip
+    lines += ["", "The collision parameters halved and doubled (the default in the middle): "
+              f"median T_all of `fig14_medium` and the control run {probe}.", "",
+              "| parameter | value | fig14 T_all | control heap | control roll |",
+              "| --- | ---: | --- | ---: | ---: |"]  # fmt: skip
+    for field_name, values in SENSITIVITY:
+        for value in values:
+            sc = calibrated("fig14_medium", **{field_name: value})
+            times = t_all_times(sc, seeds, cycles)
+            heap, roll = roll_probe(seeds, **{field_name: value})
+            t_all = f"{median_censored(times, cycles)} ({count_censored(times)} censored)"
+            lines.append(f"| `{field_name}` | {value:g} | {t_all} | {heap:+.2f} | "
+                         f"{roll:+.2f} |")  # fmt: skip
     lines += [
         "",
         "The lift profile: median T_all of `fig14_medium` at each amplitude with its "

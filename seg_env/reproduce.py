@@ -389,7 +389,7 @@ def calibration(seeds: range, cycles: int) -> str:
     probe = f"`{name}`, uniform h = {h}, {probe_cycles} cycles"
     lines = ["## Calibration: the fall, `fall_jitter`, the collisions, the lift profile", "",
              "The paper's synchronous update, and the rigid fall with each value of "
-             "`fall_jitter` (docs/model.md, Calibration): "
+             "`fall_jitter` (docs/model.md, the last section): "
              f"median T_all of `fig14_medium` and `fig15_large` and Fig 12's split after "
              f"{cycles} cycles, and the heap and roll (centre − wall tracer displacement) of "
              f"the control run {probe}; calibration seeds {seeds.start}..{seeds.stop - 1}.", "",

@@ -60,3 +60,20 @@ def reference_counts(sim: Simulation) -> tuple[np.ndarray, dict]:
         int(k): int(v) for k, v in zip(*np.unique(snap["species"], return_counts=True), strict=True)
     }
     return sim.state.owner == codes.WALL, {k: v for k, v in got.items() if k > 0}
+
+
+def support_scenario(species: str, grains: int, **extra: object) -> dict:
+    """A 21 x 20 container without a lift, ``grains`` small grains and one disk of
+    ``species`` (the hand-built beds of the support rule); ``extra`` adds top-level keys."""
+    return {
+        "name": "support",
+        "container": {
+            "width": 21,
+            "height": 20,
+            "headroom": 4,
+            "profile": {"shape": "uniform", "amplitude": 0},
+        },  # fmt: skip
+        "particles": [{"species": "small", "count": grains}, {"species": species, "count": 1}],
+        "cycles": 0,
+        **extra,
+    }

@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from helpers import SMALL_MIXED
+from helpers import SMALL_MIXED, support_scenario
 
 from seg_env import Simulation, codes, load_scenario
 from seg_env.engine.lift import even_lift, lift_bed
@@ -137,22 +137,8 @@ def test_the_support_rule_matches_the_reference(fall, species, disk, grains):
     sub-step: rolls, drops and slides down a wall, in both falls."""
     from seg_env.engine.state import Workspace, empty_lattice, place
 
-    data = {
-        "name": "support",
-        "container": {
-            "width": 21,
-            "height": 20,
-            "headroom": 4,
-            "profile": {"shape": "uniform", "amplitude": 0},
-        },  # fmt: skip
-        "particles": [
-            {"species": "small", "count": len(grains) + 1},
-            {"species": species, "count": 1},
-        ],  # fmt: skip
-        "initial": {"method": "pour"},
-        "dynamics": {"fall": fall},
-        "cycles": 0,
-    }
+    data = support_scenario(species, len(grains) + 1, initial={"method": "pour"},
+                            dynamics={"fall": fall})  # fmt: skip
     sc = load_scenario(data)
     state = empty_lattice(sc, seed=5)
     work = Workspace(sc, state)

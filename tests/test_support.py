@@ -5,27 +5,16 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from helpers import support_scenario
 
 from seg_env import Simulation, load_scenario
 
 
 def settled_disk(species: str, disk: list[int], grains: list[list[int]]) -> np.ndarray:
     """Inner (row, col) of the disk's centre after the explicit bed has settled."""
-    data = {
-        "name": "support",
-        "container": {
-            "width": 21,
-            "height": 20,
-            "headroom": 4,
-            "profile": {"shape": "uniform", "amplitude": 0},
-        },  # fmt: skip
-        "particles": [
-            {"species": "small", "positions": grains},
-            {"species": species, "positions": [disk]},
-        ],
-        "initial": {"method": "explicit"},
-        "cycles": 0,
-    }
+    data = support_scenario(species, len(grains), initial={"method": "explicit"})
+    data["particles"][0]["positions"] = grains
+    data["particles"][1]["positions"] = [disk]
     sim = Simulation(load_scenario(data), seed=0)
     return sim.state.centre[-1] - 1
 

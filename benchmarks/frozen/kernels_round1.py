@@ -50,6 +50,7 @@ def rand_below(rng, n):
 def rand_unit(rng):
     return np.float64(next_u64(rng) >> np.uint64(11)) * UNIT
 
+
 VOID = -1
 WALL = -2
 E, NE, NW, W, SW, SE, REST, FALL = 0, 1, 2, 3, 4, 5, 6, 7

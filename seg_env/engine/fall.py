@@ -105,6 +105,7 @@ def substep(owner, counters, centre, kind, vdir, speed, rng, cells, ncells, lead
         t = kind[p]
         d = vdir[p]
         single = ncells[t] == 1
+        step = -1  # stays -1 when the move is blocked: a collision
         if d == FALL:
             if single:
                 free_sw = owner[r - 1, c - 1 + par] == VOID
@@ -121,27 +122,16 @@ def substep(owner, counters, centre, kind, vdir, speed, rng, cells, ncells, lead
             elif speed[p] == 0:  # blocked before it fell: at rest (what collide gives)
                 vdir[p] = REST
                 continue
-            elif single:
-                v = blocker_speed(p, d, owner, centre, kind, vdir, speed, lead, nlead)
-                collide_single(p, d, owner, centre, kind, vdir, speed, rng, mass, restitution,
-                               friction, v)  # fmt: skip
-                continue
-            else:
-                v = blocker_speed(p, d, owner, centre, kind, vdir, speed, lead, nlead)
-                collide(p, d, owner, centre, kind, vdir, speed, rng, lead, nlead, ncells, mass,
-                        restitution, friction, v)  # fmt: skip
-                continue
         elif edge_vacant(owner, r, c, par, t, d, lead, nlead):
             step = d
-        elif single:
+        if step < 0:
             v = blocker_speed(p, d, owner, centre, kind, vdir, speed, lead, nlead)
-            collide_single(p, d, owner, centre, kind, vdir, speed, rng, mass, restitution,
-                           friction, v)  # fmt: skip
-            continue
-        else:
-            v = blocker_speed(p, d, owner, centre, kind, vdir, speed, lead, nlead)
-            collide(p, d, owner, centre, kind, vdir, speed, rng, lead, nlead, ncells, mass,
-                    restitution, friction, v)  # fmt: skip
+            if single:
+                collide_single(p, d, owner, centre, kind, vdir, speed, rng, mass, restitution,
+                               friction, v)  # fmt: skip
+            else:
+                collide(p, d, owner, centre, kind, vdir, speed, rng, lead, nlead, ncells, mass,
+                        restitution, friction, v)  # fmt: skip
             continue
         if edge_unclaimed(stamp, now, r, c, par, t, step, lead, nlead):
             for k in range(nlead[t, par, step]):

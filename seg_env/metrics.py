@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from seg_env.codes import SMALL
+from seg_env.codes import SMALL, SPECIES_VOID
 
 
 def inner(species: np.ndarray) -> np.ndarray:
@@ -24,7 +24,7 @@ def surface_height(snapshot: Mapping[str, Any]) -> np.ndarray:
 
     Shape ``(width,)`` int64.
     """
-    occupied = inner(snapshot["species"]) > 0
+    occupied = inner(snapshot["species"]) > SPECIES_VOID
     rows = np.arange(occupied.shape[0])[:, None]
     return np.max(np.where(occupied, rows + 1, 0), axis=0)
 
@@ -90,7 +90,7 @@ def _bin_fractions(snapshot: Mapping[str, Any], bin_size: int | None):
     top = int(surface_height(snapshot).max())
     sp = sp[:top]
     pid = pid[:top]
-    rows, cols = np.nonzero(sp > 0)
+    rows, cols = np.nonzero(sp > SPECIES_VOID)
     if rows.size == 0:
         return np.zeros(0), np.zeros(0), np.zeros(0)
     nb_c = -(-sp.shape[1] // bin_size)
@@ -146,7 +146,7 @@ def packing_fraction(snapshot: Mapping[str, Any]) -> float:
     below = rows < depth[None, :]
     if not below.any():
         return float("nan")
-    return float(np.mean(sp[below] > 0))
+    return float(np.mean(sp[below] > SPECIES_VOID))
 
 
 def first_and_all(at_surface: Sequence[Sequence[bool]]) -> tuple[int | None, int | None]:

@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from seg_env.codes import SMALL, SPECIES_VOID, SPECIES_WALL, WALL
+from seg_env.codes import SMALL, SPECIES_VOID, SPECIES_WALL, VOID, WALL
 
 SQRT3_HALF = np.sqrt(3.0) / 2.0
 WALL_RGB = (70, 70, 70)
@@ -105,8 +105,8 @@ def frame(snapshot: Mapping[str, Any], scale: int = 6, rows: int | None = None) 
     particle_edge = np.zeros(lab.shape, bool)
     particle_edge[:, 1:] |= lab[:, 1:] != lab[:, :-1]
     particle_edge[1:, :] |= lab[1:, :] != lab[:-1, :]
-    factor = np.where(particle_edge & (lab != -1), PARTICLE_EDGE, np.where(edge, CELL_EDGE, 1.0))
-    factor = np.where(lab == -1, 1.0, factor)  # no borders inside the void
+    factor = np.where(particle_edge & (lab != VOID), PARTICLE_EDGE, np.where(edge, CELL_EDGE, 1.0))
+    factor = np.where(lab == VOID, 1.0, factor)  # no borders inside the void
     return (image * factor[..., None]).astype(np.uint8)
 
 

@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from seg_env import metrics, render
+from seg_env.codes import SPECIES_VOID
 from seg_env.controls import (
     CONTROL_AMPLITUDES,
     CONTROL_CYCLES,
@@ -153,7 +154,7 @@ def describe_times(times: list[int | None], cap: int) -> str:
 
 
 def save_frame(snapshot: dict, path: Path) -> str:
-    occupied = np.nonzero(np.asarray(snapshot["species"])[1:-1, 1:-1] > 0)[0]
+    occupied = np.nonzero(np.asarray(snapshot["species"])[1:-1, 1:-1] > SPECIES_VOID)[0]
     rows = min(snapshot["species"].shape[0], int(occupied.max()) + 7) if occupied.size else None
     render.write_png(path, render.frame(snapshot, scale=4, rows=rows))
     return path.name

@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from seg_env import metrics, render
+from seg_env.codes import SPECIES_VOID
 from seg_env.engine import Simulation
 from seg_env.scenario import Scenario
 
@@ -117,7 +118,7 @@ def crop_rows(record: RunRecord) -> int:
     """Grid rows that hold everything the run showed, plus a margin of 4."""
     top = 0
     for snap in record.snapshots.values():
-        occupied = np.nonzero(np.asarray(snap["species"])[1:-1, 1:-1] > 0)[0]
+        occupied = np.nonzero(np.asarray(snap["species"])[1:-1, 1:-1] > SPECIES_VOID)[0]
         if occupied.size:
             top = max(top, int(occupied.max()) + 1)
     first = next(iter(record.snapshots.values()))

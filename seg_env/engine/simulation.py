@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from seg_env.codes import SPECIES_WALL, WALL
+from seg_env.codes import SPECIES_WALL, VOID, WALL
 from seg_env.engine.state import STATE_FIELDS, LatticeState, initial_lattice, tap
 from seg_env.scenario import Scenario, load_scenario
 
@@ -110,7 +110,7 @@ class Simulation:
         species = np.where(owner == WALL, SPECIES_WALL, species).astype(np.int16)
         return {
             "species": species,
-            "particle_id": np.where(owner >= 0, owner, -1).astype(np.int32),
+            "particle_id": np.where(owner >= 0, owner, VOID).astype(np.int32),
             "particle_species": self._particle_species.copy(),
             "particle_centre": self._state.centre.copy(),
             "cycle": self.cycle,

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from numba import njit
 
-from seg_env.codes import DOWN2, FALL, REST, SE, SW, VOID, WALL
+from seg_env.codes import DOWN2, FALL, NE, NW, REST, SE, SW, VOID, WALL, E, W
 from seg_env.engine.rng import rand_below, rand_unit
 from seg_env.engine.steps import (
     STAY,
@@ -122,6 +122,10 @@ def substep(owner, counters, centre, kind, vdir, speed, rng, cells, ncells, lead
             elif speed[p] == 0:  # blocked before it fell: at rest (what collide gives)
                 vdir[p] = REST
                 continue
+        elif single:  # its one neighbour, read here (no helper handed arrays)
+            nr, nc = neighbour(r, c, d)
+            if owner[nr, nc] == VOID:
+                step = d
         elif edge_vacant(owner, r, c, par, t, d, lead, nlead):
             step = d
         if step < 0:
@@ -133,7 +137,12 @@ def substep(owner, counters, centre, kind, vdir, speed, rng, cells, ncells, lead
                 collide(p, d, owner, centre, kind, vdir, speed, rng, lead, nlead, ncells, mass,
                         restitution, friction, v)  # fmt: skip
             continue
-        if edge_unclaimed(stamp, now, r, c, par, t, step, lead, nlead):
+        if single:
+            nr, nc = neighbour(r, c, step)
+            if stamp[nr, nc] != now:
+                stamp[nr, nc] = now
+                move[i] = step
+        elif edge_unclaimed(stamp, now, r, c, par, t, step, lead, nlead):
             for k in range(nlead[t, par, step]):
                 stamp[r + lead[t, par, step, k, 0], c + lead[t, par, step, k, 1]] = now
             move[i] = step
@@ -147,13 +156,26 @@ def substep(owner, counters, centre, kind, vdir, speed, rng, cells, ncells, lead
         c = centre[p, 1]
         par = r & 1
         t = kind[p]
-        for k in range(ntrail[t, par, step]):
-            vr = r + trail[t, par, step, k, 0]
-            vc = c + trail[t, par, step, k, 1]
-            owner[vr, vc] = VOID
-            wake_around(owner, ncells, kind, awake, vr, vc)
-        move_now(p, step, owner, centre, kind, vdir, speed, lead, nlead, trail, ntrail,
-                 max_speed)  # fmt: skip
+        if ncells[t] == 1:  # one cell: moved and its neighbours woken here (no helpers)
+            nr, nc = neighbour(r, c, step)
+            owner[r, c] = VOID
+            owner[nr, nc] = p
+            for e in (NE, NW, E, W):  # wake_around's four neighbours
+                er, ec = neighbour(r, c, e)
+                o = owner[er, ec]
+                if o >= 0 and (e == NE or e == NW or ncells[kind[o]] > 1):
+                    awake[o] = 1
+            centre[p, 0] = nr
+            centre[p, 1] = nc
+            vdir[p], speed[p] = after_move(vdir[p], step, speed[p], max_speed)
+        else:
+            for k in range(ntrail[t, par, step]):
+                vr = r + trail[t, par, step, k, 0]
+                vc = c + trail[t, par, step, k, 1]
+                owner[vr, vc] = VOID
+                wake_around(owner, ncells, kind, awake, vr, vc)
+            move_now(p, step, owner, centre, kind, vdir, speed, lead, nlead, trail, ntrail,
+                     max_speed)  # fmt: skip
         n_moved += 1
     return n_active, n_moved
 

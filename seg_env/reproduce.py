@@ -36,7 +36,7 @@ from seg_env.seeds import CALIBRATION_SEEDS, first_test_seeds
 SEED_SETS = ("test", "calibration")
 
 FIGURES = ("fig11", "fig12", "fig14", "fig15", "fig16", "controls", "calibration")
-#: The calibrated dynamics (docs/model.md, "Calibration"), the defaults: every run here uses them.
+#: The default dynamics of the fall (docs/model.md): every run here uses them unless it says.
 CALIBRATED = {"fall": Dynamics.fall, "fall_jitter": Dynamics.fall_jitter}
 #: The paper's uniform lift (Fig 12): an even amplitude, so a true translation on this lattice.
 UNIFORM_AMPLITUDE = 4

@@ -1,8 +1,9 @@
 """Kernels over a batch of lattices: one parallel numba call steps or measures them all.
 
-Every array has a leading lattice axis; lattice ``i`` is exactly the single-lattice arrays of
-:mod:`seg_env.engine.kernels` (each with its own random stream), so a batch gives the same
-results as stepping the lattices one by one.
+Every state and scratch array has a leading lattice axis; lattice ``i`` is exactly the
+single-lattice arrays of :mod:`seg_env.engine.cycle` (each with its own random stream), in the
+blocks of :mod:`seg_env.engine.args`, so a batch gives the same results as stepping the
+lattices one by one.
 """
 
 from __future__ import annotations

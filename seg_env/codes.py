@@ -24,6 +24,8 @@ DIRECTION_NAMES = ("E", "NE", "NW", "W", "SW", "SE", "REST", "FALL")
 # vertical lattice vector of a fall (axial (1, -2)). Never a velocity state.
 DOWN2 = 6
 N_MOVES = 7
+# Straight down (270 degrees) in turns of 60 degrees: between SW (4) and SE (5).
+DOWN_TURNS = 4.5
 
 # Sides of a multi-cell particle's lower contacts (shape tables, ``side``).
 LEFT, CENTRE, RIGHT = -1, 0, 1

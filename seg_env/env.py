@@ -11,7 +11,7 @@ import numpy as np
 from gymnasium import spaces
 
 from seg_env import metrics, render
-from seg_env.codes import SMALL, WALL
+from seg_env.codes import SMALL, SPECIES_VOID, WALL
 from seg_env.engine import Simulation
 from seg_env.engine.measures import BedMeter
 from seg_env.engine.rng import seed_stream
@@ -209,7 +209,7 @@ class VibratoryBedEnv(gym.Env):
             self.action_space = spaces.MultiDiscrete([self.max_lift + 1] * self.n_zones)
         self._sim = Simulation(self.scenario, seed=0)
         self._species = self._sim.snapshot()["particle_species"]
-        self._intruders = np.flatnonzero(self._species != 1)
+        self._intruders = np.flatnonzero(self._species != SMALL)
         self._n_species = int(self._species.max())
         self._meter = self._make_meter()
         self.observation_space = self._make_observation_space()
@@ -387,7 +387,7 @@ class VibratoryBedEnv(gym.Env):
         self.scenario = scenario
         self._sim = sim
         self._species = species
-        self._intruders = np.flatnonzero(species != 1)
+        self._intruders = np.flatnonzero(species != SMALL)
         self._attenuation = scenario.container.profile.attenuation(new.width)
         self._meter = self._make_meter()
 
@@ -414,13 +414,15 @@ class VibratoryBedEnv(gym.Env):
     def _observation(self, m) -> np.ndarray:
         if self.obs_mode == "image":
             owner = self._sim.state.owner[::-1]  # floor at the bottom row
-            species = np.where(owner >= 0, self._species[np.maximum(owner, 0)], 0)
+            species = np.where(owner >= 0, self._species[np.maximum(owner, 0)], SPECIES_VOID)
             image = (
                 np.stack([species == SMALL, species > SMALL, owner == WALL]).astype(np.uint8) * 255
             )
             return np.ascontiguousarray(image)
         if self.obs_mode == "surface":
-            top = np.where(m.top_owner >= 0, self._species[np.maximum(m.top_owner, 0)], 0)
+            top = np.where(
+                m.top_owner >= 0, self._species[np.maximum(m.top_owner, 0)], SPECIES_VOID
+            )
             return np.concatenate([m.surface / self._rows, top]).astype(np.float32)
         per_zone = np.bincount(self._zone_of_column, minlength=self.n_zones)
         zones = np.bincount(self._zone_of_column, weights=m.surface, minlength=self.n_zones)

@@ -23,7 +23,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv as VecEnvBase
 
-from seg_env.codes import SMALL, WALL
+from seg_env.codes import SMALL, SPECIES_VOID, WALL
 from seg_env.engine.args import SCRATCH_FIELDS as WORK_FIELDS
 from seg_env.engine.args import kernel_args
 from seg_env.engine.batch import measure_batch, tap_batch
@@ -292,11 +292,11 @@ class VibratoryBedVectorEnv(VectorEnv):
         species_of = first._species
         if first.obs_mode == "image":
             owner = self._state["owner"][:, ::-1]
-            species = np.where(owner >= 0, species_of[np.maximum(owner, 0)], 0)
+            species = np.where(owner >= 0, species_of[np.maximum(owner, 0)], SPECIES_VOID)
             image = np.stack([species == SMALL, species > SMALL, owner == WALL], axis=1)
             return np.ascontiguousarray(image.astype(np.uint8) * 255)
         if first.obs_mode == "surface":
-            top = np.where(m.top_owner >= 0, species_of[np.maximum(m.top_owner, 0)], 0)
+            top = np.where(m.top_owner >= 0, species_of[np.maximum(m.top_owner, 0)], SPECIES_VOID)
             return np.concatenate([m.surface / first._rows, top], axis=1).astype(np.float32)
         zone_of = first._zone_of_column
         per_zone = np.bincount(zone_of, minlength=first.n_zones)

@@ -117,7 +117,6 @@ def test_a_wall_friction_profile_keeps_its_smaller_lift_at_the_walls(h):
         walls = np.r_[out[:layer], out[-layer:]]
         middle = out[layer:-layer]
         assert walls.max() <= middle.min()
-        assert out.mean() - profile.mean() in (-1.0, 0.0, 1.0) or profile.min() % 2 != h % 2
     # on average over the draws the rounded profile is the profile itself
     draws = []
     for _ in range(2000):

@@ -55,7 +55,12 @@ def scenario(width: int, small: int, friction: float, restitution: float) -> dic
 
 @pytest.mark.parametrize(
     ("seed", "width", "small", "friction", "restitution"),
-    [(0, 22, 150, 0.2, 0.5), (1, 16, 90, 0.0, 0.9), (2, 22, 120, 0.5, 1.0), (3, 18, 60, 0.1, 0.7)],
+    [
+        (1000, 22, 150, 0.2, 0.5),
+        (1001, 16, 90, 0.0, 0.9),
+        (1002, 22, 120, 0.5, 1.0),
+        (1003, 18, 60, 0.1, 0.7),
+    ],  # test seeds (seg_env.seeds)
 )
 def test_kernels_match_the_reference_step_by_step(seed, width, small, friction, restitution):
     sim = Simulation(load_scenario(scenario(width, small, friction, restitution)), seed=seed)
@@ -78,9 +83,9 @@ def test_kernels_match_the_reference_step_by_step(seed, width, small, friction, 
 @pytest.mark.parametrize(
     ("seed", "fall"),
     [
-        (9, {"fall": "synchronous"}),
-        (9, {"fall": "rigid", "fall_jitter": 0.3}),
-        (4, {"fall": "rigid", "fall_jitter": 0.01}),
+        (1009, {"fall": "synchronous"}),
+        (1009, {"fall": "rigid", "fall_jitter": 0.3}),
+        (1004, {"fall": "rigid"}),
     ],
 )
 def test_full_settle_equals_settling_one_sub_step_at_a_time(seed, fall):
@@ -104,7 +109,7 @@ def test_full_settle_equals_settling_one_sub_step_at_a_time(seed, fall):
             assert np.array_equal(getattr(whole.state, key), getattr(stepwise.state, key)), key
 
 
-@pytest.mark.parametrize(("seed", "jitter"), [(0, 0.0), (1, 0.3), (2, 1.0)])
+@pytest.mark.parametrize(("seed", "jitter"), [(1000, 0.0), (1001, 0.3), (1002, 1.0)])
 def test_rigid_fall_matches_the_reference(seed, jitter):
     data = scenario(18, 110, 0.2, 0.5)
     data["dynamics"].update({"fall": "rigid", "fall_jitter": jitter})
@@ -140,7 +145,7 @@ def test_the_support_rule_matches_the_reference(fall, species, disk, grains):
     data = support_scenario(species, len(grains) + 1, initial={"method": "pour"},
                             dynamics={"fall": fall})  # fmt: skip
     sc = load_scenario(data)
-    state = empty_lattice(sc, seed=5)
+    state = empty_lattice(sc, seed=1005)
     work = Workspace(sc, state)
     for p, (row, col) in enumerate([*grains, (0, 20)]):
         place(state, work.tables, p, row + 1, col + 1, "grain")

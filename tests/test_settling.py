@@ -48,7 +48,7 @@ def test_excited_cycles_come_to_rest_within_the_cap():
 def test_layered_start_puts_intruders_on_the_floor():
     sim = Simulation("fig14_medium", seed=0)
     snap = sim.snapshot()
-    intruder = snap["particle_species"] == 2
+    intruder = snap["particle_species"] == codes.MEDIUM
     lowest = [np.nonzero(snap["particle_id"] == p)[0].min() for p in np.flatnonzero(intruder)]
     assert lowest == [1, 1, 1, 1]  # grid row 1 is the first row above the floor wall
 

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from numba import njit
 
-from seg_env.codes import DOWN2, FALL, NE, NW, REST, SE, SW, VOID, WALL, E, W
+from seg_env.codes import DOWN2, FALL, N_DIRECTIONS, NE, NW, REST, SE, SW, VOID, WALL, E, W
 from seg_env.engine.rng import rand_below, rand_unit
 from seg_env.engine.steps import (
     STAY,
@@ -67,8 +67,7 @@ def shuffled_candidates(owner, centre, kind, vdir, speed, rng, ncells, lead, nle
                     awake[p] = 0
                     continue
             if start:
-                vdir[p] = step
-                speed[p] = 0 if step == FALL else 1
+                start_moving(vdir, speed, p, step)
         active[n] = p
         n += 1
     for i in range(n - 1, 0, -1):
@@ -312,7 +311,7 @@ def substep_rigid(owner, counters, centre, kind, vdir, speed, rng, cells, ncells
                 for j in range(1 if single else ntrail[t, par, step]):
                     vr = r if single else r + trail[t, par, step, j, 0]
                     vc = c if single else c + trail[t, par, step, j, 1]
-                    for e in range(6):
+                    for e in range(N_DIRECTIONS):
                         er, ec = neighbour(vr, vc, e)
                         o = owner[er, ec]
                         if o >= 0 and o != p and (flags[o] & (MOVED | PENDING | MARKED)) == 0:

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from seg_env.codes import SMALL
+from seg_env.codes import SMALL, VOID
 
 
 @njit(cache=True)
@@ -35,7 +35,7 @@ def measure_bed(owner, centre, species, zone_of_column, n_zones, n_bands, bin_si
     top = 0
     for c in range(width):
         s = 0
-        o = -1
+        o = VOID
         cells = 0
         for r in range(height - 1, -1, -1):
             q = owner[r + 1, c + 1]
@@ -64,7 +64,7 @@ def measure_bed(owner, centre, species, zone_of_column, n_zones, n_bands, bin_si
             q = owner[r + 1, c + 1]
             if q < 0:
                 continue
-            big = species[q] != 1
+            big = species[q] != SMALL
             k = zone * n_bands + min((r * n_bands) // depth, n_bands - 1)
             band_total[k] += 1
             b = (r // bin_size) * nb_cols + c // bin_size

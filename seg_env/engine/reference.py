@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 
-from seg_env.codes import DOWN2, FALL, REST, SE, SW, VOID, WALL, E, W
+from seg_env.codes import DOWN2, DOWN_TURNS, FALL, N_DIRECTIONS, REST, SE, SW, VOID, WALL, E, W
 from seg_env.engine.rng import PyStream
 from seg_env.engine.state import LatticeState
 from seg_env.lattice import AXIAL_STEPS, disk_axial, translate
@@ -104,14 +104,15 @@ class ReferenceLattice:
 
     # rules ----------------------------------------------------------------------------------
     def rebound(self, ideal: float) -> int:
-        t = ideal % 6.0
+        t = ideal % float(N_DIRECTIONS)
         k0 = math.floor(t)
         frac = t - k0
         if frac < 1e-6 or frac > 1.0 - 1e-6:
-            k = (k0 + (1 if frac > 0.5 else 0)) % 6
+            k = (k0 + (1 if frac > 0.5 else 0)) % N_DIRECTIONS
             u = self.stream.rand_below(4)
-            return k if u < 2 else ((k + 1) % 6 if u == 2 else (k + 5) % 6)
-        return k0 % 6 if self.stream.rand_below(2) == 0 else (k0 + 1) % 6
+            n = N_DIRECTIONS
+            return k if u < 2 else ((k + 1) % n if u == 2 else (k + n - 1) % n)
+        return k0 % N_DIRECTIONS if self.stream.rand_below(2) == 0 else (k0 + 1) % N_DIRECTIONS
 
     def blocker_speed(self, p: int, d: int) -> int:
         """The fastest downward speed among the particles blocking a downward move."""
@@ -142,15 +143,15 @@ class ReferenceLattice:
         if new_speed <= 0 or self.stream.rand_unit() < self.friction:
             self.vdir[p], self.speed[p] = REST, 0
             return
-        incoming = 4.5 if d == FALL else float(d)
+        incoming = DOWN_TURNS if d == FALL else float(d)
         if mass[self.kind[p]] == 1:
-            ideal = incoming + 3.0
+            ideal = incoming + N_DIRECTIONS / 2.0
         else:
             # physical offsets (x doubled, y in rows) of the blocking cells from the centre
             x2 = sum(2 * (c[1] - col) + (c[0] & 1) - (row & 1) for c, _ in blockers)
             y = sum(c[0] - row for c, _ in blockers)
             normal = math.atan2(y * (math.sqrt(3.0) / 2.0), x2 * 0.5) / (math.pi / 3.0)
-            ideal = 2.0 * normal - incoming + 3.0
+            ideal = 2.0 * normal - incoming + N_DIRECTIONS / 2.0
         self.vdir[p], self.speed[p] = self.rebound(ideal), new_speed
 
     def substep(self) -> tuple[int, int]:
@@ -258,7 +259,8 @@ class ReferenceLattice:
             self._apply(p, step)
             moved.add(p)
             left -= self.cells_at(p, self.centre[p])
-            touching = {self.blocked_by(self.stepped(cell, e)) for cell in left for e in range(6)}
+            touching = {self.blocked_by(self.stepped(cell, e)) for cell in left
+                        for e in range(N_DIRECTIONS)}  # fmt: skip
             for q in sorted(o for o in touching if o >= 0 and o != p and o not in moved
                             and o not in queued):  # fmt: skip
                 push(q, pass_ if self.lowest(q) >= row else pass_ + 1)

@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from seg_env.codes import SPECIES_WALL, VOID, WALL
+from seg_env.codes import SPECIES_VOID, SPECIES_WALL, VOID, WALL
 from seg_env.engine.state import STATE_FIELDS, LatticeState, initial_lattice, tap
 from seg_env.scenario import Scenario, load_scenario
 
@@ -106,7 +106,7 @@ class Simulation:
         - ``cycle`` int.
         """
         owner = self._state.owner
-        species = np.where(owner >= 0, self._particle_species[np.maximum(owner, 0)], 0)
+        species = np.where(owner >= 0, self._particle_species[np.maximum(owner, 0)], SPECIES_VOID)
         species = np.where(owner == WALL, SPECIES_WALL, species).astype(np.int16)
         return {
             "species": species,

@@ -14,8 +14,10 @@ from numba import njit
 
 from seg_env.codes import (
     DOWN2,
+    DOWN_TURNS,
     FALL,
     LEFT,
+    N_DIRECTIONS,
     NE,
     NW,
     REST,
@@ -117,17 +119,14 @@ def rest_step(owner, p, r, c, par, t, now, ncells, lead, nlead, contact, ncontac
     """What a resting particle does: STAY (supported), FALL, or a roll E or W.
 
     A particle rests when its lower contacts hold it on both sides of its centre line (by
-    particles or walls). A single cell's lower contacts are its SW and SE neighbours. A disk
+    particles or walls). For a multi-cell particle: the sub-steps read a single cell's two
+    lower contacts, its SW and SE neighbours, themselves (no helper handed arrays). A disk
     held on one side only, or on none (a grain under its centre), falls if its SW or SE step
     is free; when both are blocked it rolls one cell sideways toward its open side (a disk on
     a grain exactly under its centre tries East first when ``now + p`` is even, West first
     when odd, then the other side). A disk whose roll is blocked too is wedged and stays;
     whether it stays does not depend on ``now``, so a disk is woken only by a vacated cell.
     """
-    if ncells[t] == 1:
-        if owner[r - 1, c - 1 + par] != VOID and owner[r - 1, c + par] != VOID:
-            return STAY
-        return FALL
     left = False
     right = False
     for k in range(ncontact[t, par]):
@@ -171,20 +170,20 @@ def rebound_direction(ideal_turns, rng):
     On the lattice: the ideal direction with probability 1/2, each neighbouring one 1/4.
     Off the lattice: the two adjacent lattice directions, 1/2 each.
     """
-    t = ideal_turns % 6.0
+    t = ideal_turns % float(N_DIRECTIONS)
     k0 = int(math.floor(t))
     frac = t - k0
     if frac < ON_LATTICE_TOL or frac > 1.0 - ON_LATTICE_TOL:
-        k = (k0 + (1 if frac > 0.5 else 0)) % 6
+        k = (k0 + (1 if frac > 0.5 else 0)) % N_DIRECTIONS
         u = rand_below(rng, 4)
         if u < 2:
             return k
         if u == 2:
-            return (k + 1) % 6
-        return (k + 5) % 6
+            return (k + 1) % N_DIRECTIONS
+        return (k + N_DIRECTIONS - 1) % N_DIRECTIONS
     if rand_below(rng, 2) == 0:
-        return k0 % 6
-    return (k0 + 1) % 6
+        return k0 % N_DIRECTIONS
+    return (k0 + 1) % N_DIRECTIONS
 
 
 @njit(cache=True)
@@ -197,13 +196,13 @@ def rebound_single(s, m_self, m_other, wall, d, restitution, friction, rng):
         return REST, 0
     if d == FALL:  # straight up is off the lattice: NE or NW
         return (NE if rand_below(rng, 2) == 0 else NW), new_speed
-    k = (d + 3) % 6  # head-on: straight back, or either neighbouring direction
+    k = (d + N_DIRECTIONS // 2) % N_DIRECTIONS  # head-on: straight back, or a neighbour
     u = rand_below(rng, 4)
     if u < 2:
         return k, new_speed
     if u == 2:
-        return (k + 1) % 6, new_speed
-    return (k + 5) % 6, new_speed
+        return (k + 1) % N_DIRECTIONS, new_speed
+    return (k + N_DIRECTIONS - 1) % N_DIRECTIONS, new_speed
 
 
 @njit(cache=True)
@@ -292,12 +291,12 @@ def collide(p, d, owner, centre, kind, vdir, speed, rng, lead, nlead, ncells, ma
         vdir[p] = REST
         speed[p] = 0
         return
-    incoming = 4.5 if d == FALL else float(d)  # straight down is 270 degrees
+    incoming = DOWN_TURNS if d == FALL else float(d)
     if ncells[t] == 1:
-        ideal = incoming + 3.0  # head-on: straight back
+        ideal = incoming + N_DIRECTIONS / 2.0  # head-on: straight back
     else:
         normal = math.atan2(sum_y * SQRT3_HALF, sum_x2 * 0.5) / THIRD_PI
-        ideal = 2.0 * normal - incoming + 3.0
+        ideal = 2.0 * normal - incoming + N_DIRECTIONS / 2.0
     vdir[p] = rebound_direction(ideal, rng)
     speed[p] = new_speed
 

@@ -23,9 +23,12 @@ def kernel_lift(sim: Simulation, lift: np.ndarray) -> None:
 
 
 def reference_of(sim: Simulation) -> ReferenceLattice:
-    d = sim.scenario.dynamics
-    return ReferenceLattice(sim.state, species_r2(sim.scenario), d.restitution, d.friction,
-                            d.max_speed)  # fmt: skip
+    return reference_of_state(sim.state, sim.scenario)
+
+
+def reference_of_state(state, sc) -> ReferenceLattice:
+    d = sc.dynamics
+    return ReferenceLattice(state, species_r2(sc), d.restitution, d.friction, d.max_speed)
 
 
 def lift_both(sim: Simulation, rng: np.random.Generator, cycle: int) -> ReferenceLattice:
@@ -150,8 +153,7 @@ def test_the_support_rule_matches_the_reference(fall, species, disk, grains):
     for p, (row, col) in enumerate([*grains, (0, 20)]):
         place(state, work.tables, p, row + 1, col + 1, "grain")
     place(state, work.tables, len(grains) + 1, disk[0] + 1, disk[1] + 1, "disk")
-    ref = ReferenceLattice(state, species_r2(sc), sc.dynamics.restitution, sc.dynamics.friction,
-                           sc.dynamics.max_speed)  # fmt: skip
+    ref = reference_of_state(state, sc)
     for k in range(300):
         at_rest = settle(state, work, sc.dynamics, 1, 1)[2]
         if fall == "rigid":
@@ -164,3 +166,28 @@ def test_the_support_rule_matches_the_reference(fall, species, disk, grains):
         if at_rest:
             break
     assert at_rest
+
+
+@pytest.mark.parametrize("fall", ["rigid", "synchronous"])
+def test_the_pour_matches_the_reference(fall):
+    """The pour from either row parity, placed and fallen, draw for draw."""
+    from seg_env.engine.args import kernel_args
+    from seg_env.engine.pour import pour
+    from seg_env.engine.state import Workspace, empty_lattice
+
+    data = scenario(16, 60, 0.2, 0.5)
+    data["dynamics"]["fall"] = fall
+    sc = load_scenario(data)
+    state = empty_lattice(sc, seed=1006)
+    work = Workspace(sc, state)
+    ref = reference_of_state(state, sc)
+    queue = np.arange(state.kind.shape[0], dtype=np.int32)[::-1].copy()  # intruders first
+    top_row = state.owner.shape[0] - 2
+    got = pour(queue, 3, top_row, sc.container.width, 5000,
+               *kernel_args(state, work, work.tables, sc.dynamics))  # fmt: skip
+    want = ref.pour([int(p) for p in queue], 3, top_row, sc.container.width, 5000, fall,
+                    sc.dynamics.fall_jitter)  # fmt: skip
+    assert (int(got[0]), int(got[1])) == want and want[1] == queue.shape[0]
+    theirs = ref.to_state()
+    for key in STATE_FIELDS:
+        assert np.array_equal(getattr(state, key), getattr(theirs, key)), key

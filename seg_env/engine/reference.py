@@ -322,6 +322,45 @@ class ReferenceLattice:
                     self.vdir[p], self.speed[p] = REST, 0
                     break
 
+    def pour(
+        self,
+        queue: list[int],
+        rate: int,
+        top_row: int,
+        inner_width: int,
+        max_substeps: int,
+        fall: str,
+        fall_jitter: float,
+    ) -> tuple[int, int]:
+        """Drop ``queue``'s particles from the top, ``rate`` per sub-step, until all rest: the
+        top cell on ``top_row`` or the row under it (one draw), a column where the disk fits
+        between the walls (one draw); a drop onto a taken cell waits for the next sub-step."""
+        placed = n = 0
+        while n < max_substeps:
+            for _ in range(rate):
+                if placed >= len(queue):
+                    break
+                p = queue[placed]
+                start = top_row - self.stream.rand_below(2)
+                reach = max(int(b) for _, b in disk_axial(self.r2[self.kind[p]]))
+                row = start - reach
+                cols = [c for _, c in self.cells_at(p, (row, 0))]
+                lo, hi = 1 - min(cols), inner_width - max(cols)
+                col = lo + self.stream.rand_below(hi - lo + 1)
+                cells = self.cells_at(p, (row, col))
+                if any(self.blocked_by(c) != VOID for c in cells):
+                    break
+                for c in cells:
+                    self.occupant[c] = p
+                self.centre[p] = (row, col)
+                self.vdir[p], self.speed[p] = FALL, 0
+                placed += 1
+            active, _ = self.substep_rigid(fall_jitter) if fall == "rigid" else self.substep()
+            n += 1
+            if placed >= len(queue) and active == 0:
+                break
+        return n, placed
+
     def to_state(self) -> LatticeState:
         owner = np.full((self.height, self.width), VOID, np.int32)
         for r, c in self.walls:

@@ -142,7 +142,7 @@ def within(value: float, stderr: float, k: float = 2.0) -> bool:
 def control_markdown(summaries: list[ControlSummary], cycles: int, seeds: dict) -> str:
     """The control table of docs/reproduction.md; ``seeds``: test seeds per scenario."""
     counts = ", ".join(f"`{name}` {n}" for name, n in seeds.items())
-    lines = ["## Control: a uniform lift shapes nothing", "",
+    lines = ["## Control: a uniform lift builds no heap, drives no roll, favours no side", "",
              f"Every column lifted by the same h for {cycles} cycles from the initial bed, on "
              f"the first test seeds from 1000 ({counts}); means over the seeds ± "
              "standard error. Heap: growth of the middle third's surface over the outer "

@@ -2,9 +2,11 @@
 
 - ``CALIBRATION_SEEDS`` (0..999): every seed a calibration or an exploration of the rules may
   use. The round-1 calibration of ``fall_jitter`` and of the lift profile used 0..15; the work
-  on the rules of issue 11 (the lift, the drop, the support of disks) looked at 100..115.
-- ``TEST_SEEDS`` (1000..1031): the seeds of the tests of the model's claims and the default of
-  ``seg-env reproduce``. No parameter was chosen by looking at them.
+  on the rules of issue 11 (the lift, the drop, the support of disks) looked at 100..115, and
+  at 200..455 for the left/right statistics.
+- ``TEST_SEEDS`` (1000..1031): the seeds of the tests (claims, reference, support,
+  invariants) and the default of ``seg-env reproduce``. No parameter of the model was chosen
+  by looking at them; one test threshold was (docs/model.md, Seeds).
 """
 
 from __future__ import annotations

@@ -153,8 +153,9 @@ def control_markdown(summaries: list[ControlSummary], cycles: int, seeds: dict) 
              "which the lift does not make, is the last column); split: the intruders' share "
              "left of the middle minus right of it. The targets (issue 11, tests/"
              "test_controls.py): heap ≤ 1 row, |centre − wall| ≤ 1 row, |drift| ≤ 1 column, "
-             "left − right and split within 2 standard errors of 0 pooled over h (each seed's "
-             "mean over h = 1..5) and within 3 at each h.",
+             "left − right and split within 2.39 standard errors of 0 pooled over h (each "
+             "seed's mean over h = 1..5) and within 2.94 at each h: a family-wise 5 % level "
+             "(docs/model.md, Seeds).",
              "",
              "| scenario | h | heap | centre | wall | drift | left − right | split | poured "
              "left − right |",

@@ -225,3 +225,108 @@ def centre_over_edges(snapshot: Mapping[str, Any]) -> float:
     if not (middle & small).any() or not (~middle & small).any():
         return float("nan")
     return float(surface[middle & small].mean() - surface[~middle & small].mean())
+
+
+ROW_HEIGHT = np.sqrt(3.0) / 2.0
+"""Physical height of one lattice row, in column widths (neighbour spacing 1)."""
+
+
+def _highest_plateau(z: np.ndarray) -> tuple[int, int]:
+    """First and last column of the highest plateau of ``z``: the longest run of adjacent
+    columns at the maximum; among equally long runs, the one whose middle is nearest the
+    middle of the surface, then the leftmost."""
+    top = np.concatenate(([False], z == z.max(), [False])).astype(np.int8)
+    edges = np.diff(top)
+    starts = np.flatnonzero(edges == 1)
+    lasts = np.flatnonzero(edges == -1) - 1
+    centre = (z.size - 1) / 2.0
+    best = min(
+        range(starts.size),
+        key=lambda i: (-(lasts[i] - starts[i]), abs((starts[i] + lasts[i]) / 2.0 - centre), i),
+    )
+    return int(starts[best]), int(lasts[best])
+
+
+def _flank_angle(x: np.ndarray, z: np.ndarray, lo: float, hi: float) -> float:
+    """Angle in degrees of the least-squares line through the points of ``(x, z)`` (``z`` in
+    rows) with ``lo <= z <= hi``; NaN with fewer than 2 such points."""
+    keep = (z >= lo) & (z <= hi)
+    if np.count_nonzero(keep) < 2:
+        return float("nan")
+    x = x[keep].astype(np.float64)
+    y = z[keep] * ROW_HEIGHT
+    dx = x - x.mean()
+    slope = float(np.sum(dx * (y - y.mean())) / np.sum(dx * dx))
+    return float(np.degrees(np.arctan(slope)))
+
+
+def flank_angles_of_surface(
+    surface: Sequence[float] | np.ndarray, low: float = 0.2, high: float = 0.8
+) -> tuple[float, float]:
+    """Angles, in degrees from horizontal, of the left and the right flank of a surface.
+
+    ``surface`` holds one height per column, in rows (any float; only differences matter), as
+    :func:`surface_height` gives for a CA snapshot. Column ``i`` is at physical ``x = i`` column
+    widths and a height ``z`` rows at ``y = z * sqrt(3) / 2`` (the lattice's row spacing), so a
+    rise of one row per half column is 60 degrees. The half-column shift of odd rows is left
+    out: every column is at its integer ``x`` whatever the parity of its top row.
+
+    - *Lowest surface*: the minimum height over all columns; heights are taken above it,
+      ``dz = z - min(z)``, and the *peak height* is ``P = max(dz)``.
+    - *Peak*: the highest plateau, the longest run of adjacent columns at height ``P`` (a single
+      column when the top is sharp). Among equally long runs, the one whose middle is nearest
+      the middle of the surface wins, then the leftmost. The peak is the middle of that run.
+    - *Left flank*: the columns from the lowest point left of the plateau (the one nearest the
+      plateau when several share that height) up to the plateau's first column, both included.
+      The *right flank* is the mirror image: from the plateau's last column to the lowest point
+      right of it (the nearest one). So the plateau's inner columns, and the floor outside the
+      lowest points, belong to no flank.
+    - *Band*: the flank columns with ``low * P <= dz <= high * P`` (both bounds included, to
+      1e-9 of ``P`` so rounding does not drop a point lying on a bound).
+    - *Angle*: ``atan`` of the slope of the least-squares line ``y = a + b x`` through the band's
+      points, in degrees. The right flank's sign is flipped, so both angles are positive for a
+      heap (each flank rising toward the peak) and negative for a flank that falls toward it.
+
+    A flank with fewer than 2 points in its band is NaN: a flat bed (``P == 0``) gives
+    ``(nan, nan)``, and a peak against a wall gives NaN on the wall's side.
+
+    Raises ``ValueError`` unless ``0 <= low < high <= 1`` and ``surface`` is a non-empty 1-D
+    array of finite heights.
+    """
+    expected = "expected numbers with 0 <= low < high <= 1"
+    try:
+        lo_f, hi_f = float(low), float(high)
+    except (TypeError, ValueError):
+        raise ValueError(f"low, high: got low={low!r}, high={high!r}, {expected}") from None
+    if not 0.0 <= lo_f < hi_f <= 1.0:
+        raise ValueError(f"low, high: got low={low!r}, high={high!r}, {expected}")
+    z = np.asarray(surface, dtype=np.float64)
+    if z.ndim != 1 or z.size == 0:
+        raise ValueError(f"surface: got shape {z.shape}, expected a non-empty 1-D array of heights")
+    if not np.all(np.isfinite(z)):
+        raise ValueError(f"surface: got {z.tolist()!r}, expected finite heights in rows")
+    z = z - z.min()
+    peak = float(z.max())
+    if peak == 0.0:
+        return float("nan"), float("nan")
+    first, last = _highest_plateau(z)
+    lo = lo_f * peak - 1e-9 * peak
+    hi = hi_f * peak + 1e-9 * peak
+    cols = np.arange(z.size)
+    left_side = z[: first + 1]
+    start = int(np.flatnonzero(left_side == left_side.min())[-1])
+    right_side = z[last:]
+    stop = last + int(np.flatnonzero(right_side == right_side.min())[0])
+    left = _flank_angle(cols[start : first + 1], z[start : first + 1], lo, hi)
+    right = -_flank_angle(cols[last : stop + 1], z[last : stop + 1], lo, hi)
+    return left, right
+
+
+def flank_angles(
+    snapshot: Mapping[str, Any], low: float = 0.2, high: float = 0.8
+) -> tuple[float, float]:
+    """Angles, in degrees from horizontal, of the left and the right flank of the bed's free
+    surface: :func:`flank_angles_of_surface` of :func:`surface_height` (empty columns count as
+    height 0). Positive for a heap; NaN for a flank with fewer than 2 points between ``low``
+    and ``high`` of the peak's height above the lowest surface (a flat bed gives two NaN)."""
+    return flank_angles_of_surface(surface_height(snapshot), low, high)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from pathlib import Path
 
@@ -64,6 +65,17 @@ def _reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
+def _crosscheck(args: argparse.Namespace) -> int:
+    from seg_env import crosscheck
+
+    figures = list(crosscheck.FIGURES) if args.figure == "all" else [args.figure]
+    if args.seeds < 1 or args.max_cycles < 1 or args.jobs < 1:
+        raise ValueError("--seeds, --max-cycles and --jobs: expected positive integers")
+    path = crosscheck.crosscheck(figures, args.seeds, args.max_cycles, Path(args.out), args.jobs)
+    print(f"wrote {path}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="seg-env", description="Size segregation in a tapped granular bed (CA model)."
@@ -99,6 +111,14 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--max-cycles", type=int, default=200, help="cycle cap (censoring)")
     rep.add_argument("--out", default="docs", help="folder of reproduction.md (default docs)")
     rep.set_defaults(run=_reproduce)
+    cross = sub.add_parser("crosscheck", help="the CA beside a DEM reference (needs seg_env[dem])")
+    cross.add_argument("figure", nargs="?", default="all",
+                       choices=["fig12", "fig14", "fig15", "fig16", "all"])  # fmt: skip
+    cross.add_argument("--seeds", type=int, default=4, help="the first N test seeds")
+    cross.add_argument("--max-cycles", type=int, default=200, help="cycle cap (censoring)")
+    cross.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="processes")
+    cross.add_argument("--out", default="docs", help="folder of crosscheck.md (default docs)")
+    cross.set_defaults(run=_crosscheck)
     try:
         from agents.cli import add_commands
     except ImportError:  # the agents/ folder is not installed: the engine commands still work

@@ -1,0 +1,370 @@
+"""`seg-env crosscheck`: the CA and the DEM reference (`seg_env.dem`) side by side on the same
+scenarios and seeds, measured by the same functions of `seg_env.metrics` on their snapshots
+(the DEM's discs rasterised onto the scenario's lattice) -> docs/crosscheck.md.
+
+Each run is one (model, scenario, h, wall friction, seed); runs go to parallel processes. The
+CA's wall friction is its scenario's lift profile (Fig 13), the DEM's the side walls' contact
+friction; "without" is a uniform lift for the CA and frictionless walls for the DEM. Runs that
+never have every intruder at the surface are censored at the cycle cap ("> cap").
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from seg_env import metrics
+from seg_env.reproduce import median_censored, save_frame, sooner, two_groups
+from seg_env.scenario import load_scenario
+from seg_env.seeds import first_test_seeds
+
+FIGURES = ("fig12", "fig14", "fig15", "fig16")
+MODELS = ("ca", "dem")
+AMPLITUDES = (1, 2, 3, 4, 5)
+#: bins of the convection picture: columns and rows of the container per arrow
+ARROW_BINS = (11, 6)
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One run: a model on a scenario at centre lift ``h``, with or without wall friction."""
+
+    model: str
+    scenario: str
+    h: int
+    friction: bool
+    seed: int
+    cycles: int
+    stop_at_t_all: bool
+
+
+@dataclass
+class RunResult:
+    """What a run measured (heights in rows, angles in degrees, time per cycle in seconds)."""
+
+    spec: RunSpec
+    t_all: int | None
+    heap: float  # growth of metrics.centre_over_edges from cycle 0 to the last cycle
+    flanks: tuple[float, float]  # metrics.flank_angles of the last bed
+    z_intruders: np.ndarray  # intruder centre heights / bed height, last bed
+    first: dict
+    last: dict
+    seconds_per_cycle: float
+
+
+def make_model(spec: RunSpec) -> Any:
+    """The CA's `Simulation` or the DEM's `DemSimulation` of the run, and the lift to apply."""
+    scenario = load_scenario(spec.scenario)
+    if spec.model == "ca":
+        from seg_env.engine import Simulation
+
+        shape = scenario.container.profile.shape if spec.friction else "uniform"
+        scenario = scenario.with_profile(shape=shape, amplitude=spec.h)
+        return Simulation(scenario, seed=spec.seed)
+    from seg_env.dem import DemSimulation
+
+    return DemSimulation(scenario, seed=spec.seed, wall_friction=None if spec.friction else 0.0)
+
+
+def step(model: Any, spec: RunSpec) -> None:
+    """One cycle: the CA with its (profiled) lift, the DEM with the uniform tap of h rows."""
+    if spec.model == "ca":
+        model.run_cycle()
+    else:
+        model.run_cycle(spec.h)
+
+
+def run(spec: RunSpec) -> RunResult:
+    """Run ``spec`` and measure it (in a worker process)."""
+    os.environ.setdefault("NUMBA_NUM_THREADS", "1")
+    model = make_model(spec)
+    first = model.snapshot()
+    t_all = None
+    t0 = time.perf_counter()
+    done = 0
+    for k in range(1, spec.cycles + 1):
+        step(model, spec)
+        done = k
+        if t_all is None and metrics.intruders_at_surface(model.snapshot()).all():
+            t_all = k
+            if spec.stop_at_t_all:
+                break
+    elapsed = time.perf_counter() - t0
+    last = model.snapshot()
+    ids = metrics.intruder_ids(last)
+    z = metrics.centre_heights(last)[ids] / max(metrics.bed_height(last), 1.0)
+    return RunResult(
+        spec=spec,
+        t_all=t_all,
+        heap=metrics.centre_over_edges(last) - metrics.centre_over_edges(first),
+        flanks=metrics.flank_angles(last),
+        z_intruders=z,
+        first=first,
+        last=last,
+        seconds_per_cycle=elapsed / max(done, 1),
+    )
+
+
+def run_all(specs: list[RunSpec], jobs: int) -> dict[RunSpec, RunResult]:
+    """Every run, in ``jobs`` processes (1: in this process), keyed by its spec."""
+    if jobs <= 1:
+        return {s: run(s) for s in specs}
+    with ProcessPoolExecutor(max_workers=jobs) as pool:
+        return dict(zip(specs, pool.map(run, specs), strict=True))
+
+
+def displacement_field(first: dict, last: dict, bins: tuple[int, int] = ARROW_BINS) -> tuple:
+    """Mean displacement (columns, rows) of the particles binned by where they started:
+    ``(x, y, dx, dy)`` arrays of the bin centres and mean moves (NaN for an empty bin)."""
+    c0 = np.asarray(first["particle_centre"]).astype(float)
+    c1 = np.asarray(last["particle_centre"]).astype(float)
+    x0 = metrics.physical_x(first["particle_centre"])
+    x1 = metrics.physical_x(last["particle_centre"])
+    width = first["species"].shape[1]
+    height = max(float(c0[:, 0].max()) + 1.0, 1.0)
+    bx = np.clip((x0 / width * bins[0]).astype(int), 0, bins[0] - 1)
+    by = np.clip((c0[:, 0] / height * bins[1]).astype(int), 0, bins[1] - 1)
+    xs, ys, dxs, dys = [], [], [], []
+    for i in range(bins[0]):
+        for j in range(bins[1]):
+            inside = (bx == i) & (by == j)
+            xs.append((i + 0.5) * width / bins[0])
+            ys.append((j + 0.5) * height / bins[1])
+            dxs.append(float(np.mean(x1[inside] - x0[inside])) if inside.any() else math.nan)
+            dys.append(float(np.mean(c1[inside, 0] - c0[inside, 0])) if inside.any() else math.nan)
+    return np.array(xs), np.array(ys), np.array(dxs), np.array(dys)
+
+
+def near_walls(snapshot: dict, band: int = 8) -> float:
+    """Share of the intruders whose centre is within ``band`` columns of a wall."""
+    width = snapshot["species"].shape[1] - 2
+    col = np.asarray(snapshot["particle_centre"])[metrics.intruder_ids(snapshot), 1] - 1
+    return float(np.mean((col < band) | (col >= width - band))) if col.size else math.nan
+
+
+def _times(results: list[RunResult]) -> list[int | None]:
+    return [r.t_all for r in results]
+
+
+def _pick(results: dict[RunSpec, RunResult], **match: Any) -> list[RunResult]:
+    return [r for s, r in sorted(results.items(), key=lambda kv: kv[0].seed)
+            if all(getattr(s, k) == v for k, v in match.items())]  # fmt: skip
+
+
+def _plot(images: Path) -> Any:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    images.mkdir(parents=True, exist_ok=True)
+    return plt
+
+
+def fig16_specs(seeds: range, cycles: int) -> list[RunSpec]:
+    names = ("fig14_medium", "fig15_large")
+    return [RunSpec(m, name, h, True, s, cycles, True) for m in MODELS for name in names
+            for h in AMPLITUDES for s in seeds]  # fmt: skip
+
+
+def fig16_section(results: dict, seeds: range, cycles: int, images: Path) -> str:
+    plt = _plot(images)
+    lines = ["## T_all against the lift height (Fig 16)", "",
+             "Median T_all over the seeds (censored runs count as later than every other; "
+             f"`> {cycles}` when the median is among them), with wall friction.", "",
+             "| h | CA medium | DEM medium | CA large | DEM large |",
+             "| ---: | --- | --- | --- | --- |"]  # fmt: skip
+    fig, ax = plt.subplots(figsize=(6, 3.5))
+    for k, (model, name) in enumerate([(m, n) for n in ("fig14_medium", "fig15_large")
+                                       for m in MODELS]):  # fmt: skip
+        mids, lows, highs = [], [], []
+        for h in AMPLITUDES:
+            times = _times(_pick(results, model=model, scenario=name, h=h))
+            v = np.array([t if t is not None else cycles for t in times], float)
+            mids.append(np.median(v))
+            lows.append(np.percentile(v, 25))
+            highs.append(np.percentile(v, 75))
+        xs = np.array(AMPLITUDES) + (k - 1.5) * 0.08
+        spread = [np.subtract(mids, lows), np.subtract(highs, mids)]
+        label = f"{model.upper()} {name.split('_')[1]}"
+        ax.errorbar(xs, mids, yerr=spread, marker="o", capsize=3, label=label)
+    for h in AMPLITUDES:
+        cells = [median_censored(_times(_pick(results, model=m, scenario=n, h=h)), cycles)
+                 for n in ("fig14_medium", "fig15_large") for m in MODELS]  # fmt: skip
+        lines.append(f"| {h} | " + " | ".join(cells) + " |")
+    ax.set_xlabel("lift h (rows; DEM: 0.825 h d)")
+    ax.set_ylabel(f"T_all (cycles, cap {cycles})")
+    ax.set_title(f"median and quartiles over {len(seeds)} seeds", fontsize=9)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(images / "crosscheck_fig16.png", dpi=100)
+    plt.close(fig)
+    lines += [""]
+    for name in ("fig14_medium", "fig15_large"):
+        ca = [median_censored(_times(_pick(results, model="ca", scenario=name, h=h)), cycles)
+              for h in AMPLITUDES]  # fmt: skip
+        dem_2 = _times(_pick(results, model="dem", scenario=name, h=2))
+        dem_4 = _times(_pick(results, model="dem", scenario=name, h=4))
+        ca_2 = _times(_pick(results, model="ca", scenario=name, h=2))
+        ca_4 = _times(_pick(results, model="ca", scenario=name, h=4))
+        lines.append(f"- `{name}`: sooner at h = 4 than at h = 2 (`sooner`): CA "
+                     f"{'yes' if sooner(ca_4, ca_2, cycles) else 'no'}, DEM "
+                     f"{'yes' if sooner(dem_4, dem_2, cycles) else 'no'}; CA medians "
+                     f"{', '.join(ca)} for h = 1..5.")  # fmt: skip
+    return "\n".join(lines + ["", "![T_all against h](images/crosscheck_fig16.png)", ""])
+
+
+def heap_specs(name: str, seeds: range, cycles: int) -> list[RunSpec]:
+    h = int(load_scenario(name).container.profile.amplitude)
+    return [RunSpec(m, name, h, f, s, cycles, False) for m in MODELS for f in (True, False)
+            for s in seeds]  # fmt: skip
+
+
+def heap_section(results: dict, name: str, seeds: range, cycles: int, images: Path) -> str:
+    plt = _plot(images)
+    h = int(load_scenario(name).container.profile.amplitude)
+    lines = [f"## Heap, flanks and convection: `{name}` (h = {h})", "",
+             f"After {cycles} cycles, means over {len(seeds)} seeds: the heap is the growth of "
+             "`metrics.centre_over_edges` since cycle 0 (rows), the flanks "
+             "`metrics.flank_angles` of the last bed (degrees; NaN where a flank has under two "
+             "points in its band), near walls the share of intruders within 8 columns of a "
+             "wall.", "",
+             "| model | wall friction | heap | left flank | right flank | T_all | near walls |",
+             "| --- | --- | ---: | ---: | ---: | --- | ---: |"]  # fmt: skip
+    summary = {}
+    for model in MODELS:
+        for friction in (True, False):
+            rs = _pick(results, model=model, scenario=name, friction=friction)
+            heap = float(np.mean([r.heap for r in rs]))
+            left = float(np.nanmean([r.flanks[0] for r in rs])) if rs else math.nan
+            right = float(np.nanmean([r.flanks[1] for r in rs])) if rs else math.nan
+            walls = float(np.mean([near_walls(r.last) for r in rs]))
+            summary[model, friction] = heap
+            label = ("lift profile" if model == "ca" else "wall contacts") if friction else "none"
+            lines.append(f"| {model.upper()} | {label} | {heap:+.1f} | {left:.0f} | {right:.0f} "
+                         f"| {median_censored(_times(rs), cycles)} | {walls:.0%} |")  # fmt: skip
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.2), sharey=True)
+    for ax, model in zip(axes, MODELS, strict=True):
+        rs = _pick(results, model=model, scenario=name, friction=True)
+        fields = [displacement_field(r.first, r.last) for r in rs]
+        x, y = fields[0][0], fields[0][1]
+        dx = np.nanmean([f[2] for f in fields], axis=0)
+        dy = np.nanmean([f[3] for f in fields], axis=0) * math.sqrt(3) / 2
+        ax.quiver(x, y * math.sqrt(3) / 2, dx, dy, angles="xy", scale_units="xy", scale=1)
+        ax.set_title(f"{model.upper()}: mean displacement by starting place", fontsize=9)
+        ax.set_xlabel("x (cell widths)")
+    axes[0].set_ylabel("height (cell widths)")
+    fig.tight_layout()
+    fig.savefig(images / f"crosscheck_{name}_convection.png", dpi=100)
+    plt.close(fig)
+    pictures = [save_frame(_pick(results, model=m, scenario=name, friction=True)[0].last,
+                           images / f"crosscheck_{name}_{m}.png") for m in MODELS]  # fmt: skip
+    ca_heap = summary["ca", True] - summary["ca", False]
+    dem_heap = summary["dem", True] - summary["dem", False]
+    agree = (ca_heap > 1.0) == (dem_heap > 1.0)
+    lines += ["", f"Wall friction adds {ca_heap:+.1f} rows of heap in the CA and {dem_heap:+.1f} "
+              f"in the DEM: the two {'agree' if agree else 'disagree'} on whether wall friction "
+              "heaps the bed." + ("" if agree else " The CA's lift profile is its only wall "
+                                  "friction; a DEM heap without a CA one points at a missing "
+                                  "surface flow or wall shear in the CA's rules (issues #14, "
+                                  "#15)."), "",
+              f"![convection](images/crosscheck_{name}_convection.png)", "",
+              " ".join(f"![{m} last bed, seed {seeds[0]}](images/{p})"
+                       for m, p in zip(MODELS, pictures, strict=True)), ""]  # fmt: skip
+    return "\n".join(lines)
+
+
+def fig12_specs(seeds: range, cycles: int) -> list[RunSpec]:
+    return [RunSpec(m, "fig12_no_friction", 4, False, s, cycles, False) for m in MODELS
+            for s in seeds]  # fmt: skip
+
+
+def fig12_section(results: dict, seeds: range, cycles: int) -> str:
+    lines = ["## Fig 12's split, without wall friction (uniform h = 4)", "",
+             f"Intruder centre heights over the bed height after {cycles} cycles, all seeds "
+             "together; two groups is `seg_env.reproduce.two_groups`.", "",
+             "| model | lowest fifth | 0.2-0.5 | upper half | two groups |",
+             "| --- | ---: | ---: | ---: | --- |"]  # fmt: skip
+    for model in MODELS:
+        z = np.concatenate([r.z_intruders for r in _pick(results, model=model)])
+        lines.append(f"| {model.upper()} | {np.mean(z < 0.2):.0%} | "
+                     f"{np.mean((z >= 0.2) & (z < 0.5)):.0%} | {np.mean(z >= 0.5):.0%} | "
+                     f"{'yes' if two_groups(z) else 'no'} |")  # fmt: skip
+    return "\n".join(lines + [""])
+
+
+def timing_section(cycles: int = 10) -> str:
+    """Wall time per cycle of each model on `fig14_medium` (h = 3), in this process, one run."""
+    from seg_env.dem import DemSimulation
+    from seg_env.engine import Simulation
+
+    scenario = load_scenario("fig14_medium")
+    ca = Simulation(scenario, seed=0)
+    ca.run(5)
+    t0 = time.perf_counter()
+    ca.run(cycles)
+    t_ca = (time.perf_counter() - t0) / cycles
+    dem = DemSimulation(scenario, seed=0)
+    dem.run_cycle(3)
+    t0 = time.perf_counter()
+    for _ in range(cycles):
+        dem.run_cycle(3)
+    t_dem = (time.perf_counter() - t0) / cycles
+    return "\n".join(["## Wall time per cycle", "",
+                      f"`fig14_medium`, h = 3, {cycles} cycles after warm-up, one process, "
+                      "measured in this run:", "",
+                      "| model | ms per cycle |", "| --- | ---: |",
+                      f"| CA | {t_ca * 1e3:.2f} |", f"| DEM | {t_dem * 1e3:.1f} |", "",
+                      f"The DEM takes {t_dem / t_ca:.0f} times the CA's time per cycle.",
+                      ""])  # fmt: skip
+
+
+def crosscheck(figures: list[str], seeds: int, cycles: int, out: Path, jobs: int = 2) -> Path:
+    """Run the chosen comparisons and write ``out/crosscheck.md`` with its pictures."""
+    for f in figures:
+        if f not in FIGURES:
+            raise ValueError(f"figure: got {f!r}, expected one of {list(FIGURES)} or 'all'")
+    chosen = first_test_seeds(seeds)
+    images = out / "images"
+    specs: list[RunSpec] = []
+    if "fig16" in figures:
+        specs += fig16_specs(chosen, cycles)
+    for fig, name in (("fig14", "fig14_medium"), ("fig15", "fig15_large")):
+        if fig in figures:
+            specs += heap_specs(name, chosen, cycles)
+    if "fig12" in figures:
+        specs += fig12_specs(chosen, cycles)
+    t0 = time.perf_counter()
+    results = run_all(list(dict.fromkeys(specs)), jobs)
+    which = "all" if list(figures) == list(FIGURES) else " ".join(figures)
+    parts = [
+        "# The CA against a DEM reference",
+        "",
+        f"Written by `seg-env crosscheck {which} --seeds {seeds} --max-cycles {cycles}`; "
+        "every number below comes from that command. Test seeds "
+        f"{chosen.start}..{chosen.stop - 1} (`seg_env.seeds`), the same for both models; "
+        "the DEM (`seg_env.dem`, docs/dem.md) is pymunk's rigid discs at d = 1 mm, "
+        "g = 9.81 m/s², tapped by a lift of 0.825 h d; its snapshots are rasterised onto "
+        "the scenario's lattice so that both are measured by the same functions. "
+        f"{len(results)} runs in {jobs} processes, {time.perf_counter() - t0:.0f} s.",
+        "",
+    ]
+    if "fig16" in figures:
+        parts.append(fig16_section(results, chosen, cycles, images))
+    for fig, name in (("fig14", "fig14_medium"), ("fig15", "fig15_large")):
+        if fig in figures:
+            parts.append(heap_section(results, name, chosen, cycles, images))
+    if "fig12" in figures:
+        parts.append(fig12_section(results, chosen, cycles))
+    parts.append(timing_section())
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / "crosscheck.md"
+    path.write_text("\n".join(parts))
+    return path

@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 import os
 import time
+import warnings
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
@@ -149,6 +150,12 @@ def near_walls(snapshot: dict, band: int = 8) -> float:
     return float(np.mean((col < band) | (col >= width - band))) if col.size else math.nan
 
 
+def _nanmean(values: list[float]) -> float:
+    """The mean of the finite values, NaN when there are none."""
+    finite = [v for v in values if np.isfinite(v)]
+    return float(np.mean(finite)) if finite else math.nan
+
+
 def _times(results: list[RunResult]) -> list[int | None]:
     return [r.t_all for r in results]
 
@@ -207,6 +214,7 @@ def fig16_section(results: dict, seeds: range, cycles: int, images: Path) -> str
     fig.savefig(images / "crosscheck_fig16.png", dpi=100)
     plt.close(fig)
     lines += [""]
+    any_faster = False
     for name in ("fig14_medium", "fig15_large"):
         ca = [median_censored(_times(_pick(results, model="ca", scenario=name, h=h)), cycles)
               for h in AMPLITUDES]  # fmt: skip
@@ -218,6 +226,21 @@ def fig16_section(results: dict, seeds: range, cycles: int, images: Path) -> str
                      f"{'yes' if sooner(ca_4, ca_2, cycles) else 'no'}, DEM "
                      f"{'yes' if sooner(dem_4, dem_2, cycles) else 'no'}; CA medians "
                      f"{', '.join(ca)} for h = 1..5.")  # fmt: skip
+        faster = []
+        for h in AMPLITUDES:
+            ca_h = _times(_pick(results, model="ca", scenario=name, h=h))
+            if sooner(ca_h, _times(_pick(results, model="dem", scenario=name, h=h)), cycles):
+                faster.append(h)
+        lines.append(f"- `{name}`: the CA is sooner than the DEM (`sooner`) at h = "
+                     f"{', '.join(map(str, faster)) or 'none'}.")  # fmt: skip
+        any_faster = any_faster or bool(faster)
+    if any_faster:
+        lines += ["", "Where the CA is sooner, its intruders rise faster under the same lift than "
+              "discs with real contacts do: the CA's ratchet (a void under an intruder filled "
+              "at every tap) works at nearly every cycle, while the DEM's frictional bed "
+              "dilates little per tap and its intruders climb by small steps. The figures "
+                  "issue (#15) sets the CA's time scale against this reference and the paper "
+                  "(all four up by about 40 cycles at h = 3)."]  # fmt: skip
     return "\n".join(lines + ["", "![T_all against h](images/crosscheck_fig16.png)", ""])
 
 
@@ -234,29 +257,37 @@ def heap_section(results: dict, name: str, seeds: range, cycles: int, images: Pa
              f"After {cycles} cycles, means over {len(seeds)} seeds: the heap is the growth of "
              "`metrics.centre_over_edges` since cycle 0 (rows), the flanks "
              "`metrics.flank_angles` of the last bed (degrees; NaN where a flank has under two "
-             "points in its band), near walls the share of intruders within 8 columns of a "
-             "wall.", "",
-             "| model | wall friction | heap | left flank | right flank | T_all | near walls |",
-             "| --- | --- | ---: | ---: | ---: | --- | ---: |"]  # fmt: skip
-    summary = {}
+             "points in its band), the roll the mass-weighted mean displacement of what started "
+             "in the middle third minus that of the 5 columns by each wall "
+             "(`metrics.band_displacement`, rows; positive: up the middle, down the walls), "
+             "near walls the share of intruders within 8 columns of a wall.", "",
+             "| model | wall friction | heap | roll | left flank | right flank | T_all "
+             "| near walls |",
+             "| --- | --- | ---: | ---: | ---: | ---: | --- | ---: |"]  # fmt: skip
+    summary: dict = {}
+    rolls: dict = {}
     for model in MODELS:
         for friction in (True, False):
             rs = _pick(results, model=model, scenario=name, friction=friction)
             heap = float(np.mean([r.heap for r in rs]))
-            left = float(np.nanmean([r.flanks[0] for r in rs])) if rs else math.nan
-            right = float(np.nanmean([r.flanks[1] for r in rs])) if rs else math.nan
+            left, right = (_nanmean([r.flanks[i] for r in rs]) for i in (0, 1))
             walls = float(np.mean([near_walls(r.last) for r in rs]))
+            roll = float(np.mean([band_roll(r.first, r.last) for r in rs]))
             summary[model, friction] = heap
+            rolls[model, friction] = roll
             label = ("lift profile" if model == "ca" else "wall contacts") if friction else "none"
-            lines.append(f"| {model.upper()} | {label} | {heap:+.1f} | {left:.0f} | {right:.0f} "
-                         f"| {median_censored(_times(rs), cycles)} | {walls:.0%} |")  # fmt: skip
+            lines.append(f"| {model.upper()} | {label} | {heap:+.1f} | {roll:+.1f} | {left:.0f} "
+                         f"| {right:.0f} | {median_censored(_times(rs), cycles)} | "
+                         f"{walls:.0%} |")  # fmt: skip
     fig, axes = plt.subplots(1, 2, figsize=(9, 3.2), sharey=True)
     for ax, model in zip(axes, MODELS, strict=True):
         rs = _pick(results, model=model, scenario=name, friction=True)
         fields = [displacement_field(r.first, r.last) for r in rs]
         x, y = fields[0][0], fields[0][1]
-        dx = np.nanmean([f[2] for f in fields], axis=0)
-        dy = np.nanmean([f[3] for f in fields], axis=0) * math.sqrt(3) / 2
+        with np.errstate(all="ignore"), warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # bins no particle started in
+            dx = np.nanmean([f[2] for f in fields], axis=0)
+            dy = np.nanmean([f[3] for f in fields], axis=0) * math.sqrt(3) / 2
         ax.quiver(x, y * math.sqrt(3) / 2, dx, dy, angles="xy", scale_units="xy", scale=1)
         ax.set_title(f"{model.upper()}: mean displacement by starting place", fontsize=9)
         ax.set_xlabel("x (cell widths)")
@@ -268,17 +299,40 @@ def heap_section(results: dict, name: str, seeds: range, cycles: int, images: Pa
                            images / f"crosscheck_{name}_{m}.png") for m in MODELS]  # fmt: skip
     ca_heap = summary["ca", True] - summary["ca", False]
     dem_heap = summary["dem", True] - summary["dem", False]
-    agree = (ca_heap > 1.0) == (dem_heap > 1.0)
+    if abs(ca_heap - dem_heap) <= 1.0:
+        heap_text = "within a row of each other"
+    elif ca_heap > dem_heap:
+        heap_text = (
+            "more in the CA: its lift profile holds the wall columns back harder than "
+            "the DEM's wall contacts do"
+        )
+    else:
+        heap_text = (
+            "more in the DEM: the CA's lift profile, its only wall friction, misses "
+            "part of what wall contacts do (wall shear, surface flow: #14, #15)"
+        )
+    roll_ca, roll_dem = rolls["ca", True], rolls["dem", True]
+    roll_text = ("both roll the same way" if roll_ca * roll_dem > 0 and min(abs(roll_ca),
+                 abs(roll_dem)) >= 0.5 else "they do not roll alike")  # fmt: skip
     lines += ["", f"Wall friction adds {ca_heap:+.1f} rows of heap in the CA and {dem_heap:+.1f} "
-              f"in the DEM: the two {'agree' if agree else 'disagree'} on whether wall friction "
-              "heaps the bed." + ("" if agree else " The CA's lift profile is its only wall "
-                                  "friction; a DEM heap without a CA one points at a missing "
-                                  "surface flow or wall shear in the CA's rules (issues #14, "
-                                  "#15)."), "",
+              f"in the DEM: {heap_text}. With wall friction the roll is {roll_ca:+.1f} rows in "
+              f"the CA and {roll_dem:+.1f} in the DEM: {roll_text} (a roll under 0.5 row counts "
+              "as none). The arrows show where each model's mass goes.", "",
               f"![convection](images/crosscheck_{name}_convection.png)", "",
               " ".join(f"![{m} last bed, seed {seeds[0]}](images/{p})"
                        for m, p in zip(MODELS, pictures, strict=True)), ""]  # fmt: skip
     return "\n".join(lines)
+
+
+def band_roll(first: dict, last: dict, wall: int = 5) -> float:
+    """Mass-weighted displacement of the middle third minus that of the ``wall`` columns by
+    each wall (their mean), rows, between two snapshots of one run."""
+    width = first["species"].shape[1] - 2
+    third = width // 3
+    centre, left, right = metrics.band_displacement(
+        first, last, [(third, width - third), (0, wall), (width - wall, width)]
+    )
+    return float(centre - (left + right) / 2.0)
 
 
 def fig12_specs(seeds: range, cycles: int) -> list[RunSpec]:
@@ -292,11 +346,18 @@ def fig12_section(results: dict, seeds: range, cycles: int) -> str:
              "together; two groups is `seg_env.reproduce.two_groups`.", "",
              "| model | lowest fifth | 0.2-0.5 | upper half | two groups |",
              "| --- | ---: | ---: | ---: | --- |"]  # fmt: skip
+    bottom, upper = {}, {}
     for model in MODELS:
         z = np.concatenate([r.z_intruders for r in _pick(results, model=model)])
+        bottom[model] = float(np.mean(z < 0.2))
+        upper[model] = float(np.mean(z >= 0.5))
         lines.append(f"| {model.upper()} | {np.mean(z < 0.2):.0%} | "
                      f"{np.mean((z >= 0.2) & (z < 0.5)):.0%} | {np.mean(z >= 0.5):.0%} | "
                      f"{'yes' if two_groups(z) else 'no'} |")  # fmt: skip
+    more = "the DEM" if bottom["dem"] > bottom["ca"] else "the CA"
+    lines += ["", f"More intruders stay in the lowest fifth in {more} ({bottom['dem']:.0%} "
+              f"against {bottom['ca']:.0%} in the CA); in the upper half: {upper['dem']:.0%} "
+              f"in the DEM, {upper['ca']:.0%} in the CA."]  # fmt: skip
     return "\n".join(lines + [""])
 
 

@@ -48,6 +48,17 @@ class ControlRun:
     poured_left_minus_right: float
 
 
+def centre_and_wall(before: dict, after: dict) -> tuple[float, float]:
+    """Mass-weighted vertical displacement (rows) of what started in the middle third of the
+    columns, and the mean of that of the ``WALL_COLUMNS`` columns by each wall."""
+    width = before["species"].shape[1] - 2
+    third = width // 3
+    centre, left, right = metrics.band_displacement(
+        before, after, [(third, width - third), (0, WALL_COLUMNS), (width - WALL_COLUMNS, width)]
+    )
+    return float(centre), float((left + right) / 2.0)
+
+
 def control_run(scenario: Scenario | str, amplitude: int, seed: int, cycles: int) -> ControlRun:
     """``cycles`` cycles of a uniform lift of ``amplitude`` rows on ``scenario``'s bed."""
     scenario = load_scenario(scenario)
@@ -57,9 +68,7 @@ def control_run(scenario: Scenario | str, amplitude: int, seed: int, cycles: int
     sim.run(cycles, np.full(width, amplitude, np.int64))
     after = sim.snapshot()
     third = width // 3
-    centre, left_wall, right_wall = metrics.band_displacement(
-        before, after, [(third, width - third), (0, WALL_COLUMNS), (width - WALL_COLUMNS, width)]
-    )
+    centre, wall = centre_and_wall(before, after)
     intruders = metrics.intruder_ids(before)
     x0 = metrics.physical_x(before["particle_centre"][intruders])
     x1 = metrics.physical_x(after["particle_centre"][intruders])
@@ -72,8 +81,8 @@ def control_run(scenario: Scenario | str, amplitude: int, seed: int, cycles: int
 
     return ControlRun(
         heap=metrics.centre_over_edges(after) - metrics.centre_over_edges(before),
-        centre_dz=float(centre),
-        wall_dz=float((left_wall + right_wall) / 2.0),
+        centre_dz=centre,
+        wall_dz=wall,
         drift=float(np.mean(x1 - x0)) if intruders.size else math.nan,
         left_minus_right=left_minus_right(after) - left_minus_right(before),
         intruder_split=split,

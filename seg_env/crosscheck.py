@@ -22,7 +22,8 @@ from typing import Any
 import numpy as np
 
 from seg_env import metrics
-from seg_env.reproduce import median_censored, save_frame, sooner, two_groups
+from seg_env.controls import centre_and_wall
+from seg_env.reproduce import median_censored, near_walls, save_frame, sooner, two_groups
 from seg_env.scenario import load_scenario
 from seg_env.seeds import first_test_seeds
 
@@ -141,13 +142,6 @@ def displacement_field(first: dict, last: dict, bins: tuple[int, int] = ARROW_BI
             dxs.append(float(np.mean(x1[inside] - x0[inside])) if inside.any() else math.nan)
             dys.append(float(np.mean(c1[inside, 0] - c0[inside, 0])) if inside.any() else math.nan)
     return np.array(xs), np.array(ys), np.array(dxs), np.array(dys)
-
-
-def near_walls(snapshot: dict, band: int = 8) -> float:
-    """Share of the intruders whose centre is within ``band`` columns of a wall."""
-    width = snapshot["species"].shape[1] - 2
-    col = np.asarray(snapshot["particle_centre"])[metrics.intruder_ids(snapshot), 1] - 1
-    return float(np.mean((col < band) | (col >= width - band))) if col.size else math.nan
 
 
 def _nanmean(values: list[float]) -> float:
@@ -324,15 +318,11 @@ def heap_section(results: dict, name: str, seeds: range, cycles: int, images: Pa
     return "\n".join(lines)
 
 
-def band_roll(first: dict, last: dict, wall: int = 5) -> float:
-    """Mass-weighted displacement of the middle third minus that of the ``wall`` columns by
-    each wall (their mean), rows, between two snapshots of one run."""
-    width = first["species"].shape[1] - 2
-    third = width // 3
-    centre, left, right = metrics.band_displacement(
-        first, last, [(third, width - third), (0, wall), (width - wall, width)]
-    )
-    return float(centre - (left + right) / 2.0)
+def band_roll(first: dict, last: dict) -> float:
+    """Centre minus wall mass displacement between two snapshots of one run, rows
+    (:func:`seg_env.controls.centre_and_wall`)."""
+    centre, wall = centre_and_wall(first, last)
+    return centre - wall
 
 
 def fig12_specs(seeds: range, cycles: int) -> list[RunSpec]:

@@ -65,13 +65,10 @@ class Run:
     seed: int
     t_first: int | None
     t_all: int | None
-    heap: float  # rows: growth of heap_height from the initial bed to the last quarter
+    heap: (
+        float  # rows: growth of metrics.centre_over_edges from the initial bed to the last quarter
+    )
     final: dict
-
-
-def heap_height(snapshot: dict) -> float:
-    """The heap: :func:`seg_env.metrics.centre_over_edges`."""
-    return metrics.centre_over_edges(snapshot)
 
 
 #: Columns from a wall within which an intruder's centre counts as "at the wall".
@@ -87,10 +84,11 @@ def near_walls(snapshot: dict) -> float:
 
 def run_until(scenario: Scenario, seed: int, cycles: int, stop_at_t_all: bool) -> Run:
     """Run up to ``cycles`` cycles of the scenario's profile, timing T_first and T_all; the
-    heap is the growth of `heap_height`, averaged over the last quarter of the cycles run, from
-    that of the initial bed (a poured bed is already about 2 rows higher in the middle)."""
+    heap is the growth of `metrics.centre_over_edges`, averaged over the last quarter of the
+    cycles run, from that of the initial bed (a poured bed is already about 2 rows higher in
+    the middle)."""
     sim = Simulation(scenario, seed=seed)
-    heap0 = heap_height(sim.snapshot())
+    heap0 = metrics.centre_over_edges(sim.snapshot())
     t_first = t_all = None
     heaps = []
     for k in range(1, cycles + 1):
@@ -104,7 +102,7 @@ def run_until(scenario: Scenario, seed: int, cycles: int, stop_at_t_all: bool) -
             if stop_at_t_all:
                 break
         if k > cycles * 3 // 4:
-            heaps.append(heap_height(snap))
+            heaps.append(metrics.centre_over_edges(snap))
     heap = float(np.nanmean(heaps)) - heap0 if np.isfinite(heaps).any() else float("nan")
     return Run(seed, t_first, t_all, heap, sim.snapshot())
 

@@ -61,7 +61,7 @@ def shuffled_candidates(owner, centre, kind, vdir, speed, rng, ncells, lead, nle
                     continue
                 step = FALL
             else:
-                step = rest_step(owner, p, r, c, par, t, now, ncells, lead, nlead, contact,
+                step = rest_step(owner, p, r, c, par, t, now, lead, nlead, contact,
                                  ncontact, side)  # fmt: skip
                 if step == STAY:
                     awake[p] = 0
@@ -256,7 +256,7 @@ def substep_rigid(owner, counters, centre, kind, vdir, speed, rng, cells, ncells
                             and (free_se or o_se == WALL))  # fmt: skip
                 else:
                     if vdir[p] == REST:
-                        go = rest_step(owner, p, r, c, par, t, now, ncells, lead, nlead,
+                        go = rest_step(owner, p, r, c, par, t, now, lead, nlead,
                                        contact, ncontact, side)  # fmt: skip
                         if go == STAY:
                             continue

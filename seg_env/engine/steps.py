@@ -115,7 +115,7 @@ def drop_free(owner, r, c, par, t, extent, lead, nlead):
 
 
 @njit(cache=True)
-def rest_step(owner, p, r, c, par, t, now, ncells, lead, nlead, contact, ncontact, side):
+def rest_step(owner, p, r, c, par, t, now, lead, nlead, contact, ncontact, side):
     """What a resting particle does: STAY (supported), FALL, or a roll E or W.
 
     A particle rests when its lower contacts hold it on both sides of its centre line (by

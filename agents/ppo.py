@@ -13,7 +13,8 @@ from typing import Any
 
 import yaml
 
-from seg_env.vector import SB3VecEnv, VibratoryBedVectorEnv
+from agents.sb3 import SB3VecEnv
+from seg_env.vector import VibratoryBedVectorEnv
 
 CONFIG = Path(__file__).resolve().parent.parent / "configs" / "agents" / "ppo.yml"
 ALGO_KEYS = ("policy", "n_envs", "n_timesteps", "env_kwargs", "policy_kwargs")

@@ -16,6 +16,7 @@ from agents import harness, ppo
 from agents.cli import run_benchmark
 from agents.schedules import SCHEDULES
 from seg_env import ENV_IDS
+from seg_env.task import describe_reward, task_params
 
 DOC = Path(__file__).resolve().parent.parent / "docs" / "benchmarks.md"
 
@@ -55,8 +56,10 @@ def main() -> None:
             verdict = f"PPO **beats** the best fixed schedule, `{best['policy']}`"
         else:
             verdict = f"PPO **does not beat** the best fixed schedule, `{best['policy']}`"
+        task = "mixing" if "Mixing" in env_id else "separation"
         sections.append(
             f"## {env_id}\n\n"
+            f"Reward: {describe_reward(task_params(task))} (`seg_env/task.py`).\n\n"
             f"PPO: {trained['timesteps']:,} timesteps (zoo config `configs/agents/ppo.yml`, "
             f"seed 0, {trained['seconds']:.0f} s of training here). Evaluation: "
             f"{len(seeds)} seeds {seeds[0]}..{seeds[-1]}, {args.max_cycles} cycles, one "

@@ -185,12 +185,10 @@ def schedule_params(path: Path = CONFIG) -> dict[str, dict]:
 
 def make_schedule(name: str, env: Any, **overrides: Any) -> Schedule:
     """The schedule ``name`` for ``env`` (a Gymnasium env or vector env; its unwrapped env
-    gives ``n_zones``, ``max_lift`` and the action mode), with its configured parameters."""
+    gives ``n_zones``, ``max_lift`` and ``action_mode``), with its configured parameters."""
     if name not in SCHEDULES:
         raise ValueError(f"schedule: got {name!r}, expected one of {list(SCHEDULES)}")
-    base = env.unwrapped
-    if hasattr(base, "envs"):  # a vector env: its first env describes them all
-        base = base.envs[0]
+    base = env.unwrapped  # the single and the native vector env have the same attributes
     cls, key = SCHEDULES[name]
     params = {**schedule_params().get(key, {}), **overrides}
     return cls(base.n_zones, base.max_lift, base.action_mode, **params)

@@ -10,3 +10,34 @@ def rss_mib() -> float:
     with open("/proc/self/statm") as handle:
         pages = int(handle.read().split()[1])
     return pages * os.sysconf("SC_PAGE_SIZE") / 2**20
+
+
+def env_lifts(env_id: str, steps: int, seed: int = 0):
+    """``steps`` random actions of ``env_id`` and the lifts the env maps them to."""
+    import gymnasium as gym
+    import numpy as np
+
+    env = gym.make(env_id).unwrapped
+    rng = np.random.default_rng(seed)
+    actions = rng.uniform(-1, 1, (steps, env.n_zones)).astype(np.float32)
+    lifts = [env.lift_from_action(a)[0] for a in actions]
+    return env.scenario, actions, lifts
+
+
+def engine_cycles_per_s(scenario, lifts, episode: int = 200, bed: int = 0) -> float:
+    """``Simulation.run_cycle`` on ``scenario`` with these lifts, restarting from one of the
+    env's start beds every ``episode`` cycles as the env's resets do; cycles/s."""
+    import time
+
+    from seg_env import Simulation
+    from seg_env.beds import starting_state
+
+    start = starting_state(scenario, bed)
+    sim = Simulation(scenario, seed=0)
+    sim.set_state(start)
+    t0 = time.perf_counter()
+    for k, lift in enumerate(lifts):
+        sim.run_cycle(lift)
+        if (k + 1) % episode == 0:
+            sim.set_state(start)
+    return len(lifts) / (time.perf_counter() - t0)

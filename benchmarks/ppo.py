@@ -1,6 +1,6 @@
 """PPO training throughput on the batched VectorEnv (`make bench`).
 
-Timesteps/s of SB3's PPO with the default MLP on VibratoryMixing-v0 (16 envs, the zoo config
+Timesteps/s of SB3's PPO with the default MLP on VibratoryMixing-v1 (16 envs, the zoo config
 of configs/agents/ppo.yml), and the share of the wall time spent stepping the envs.
 """
 
@@ -11,7 +11,7 @@ import time
 
 from agents.ppo import load_hyperparams, make_vec, sb3_kwargs
 
-ENV_ID = "seg_env/VibratoryMixing-v0"
+ENV_ID = "seg_env/VibratoryMixing-v1"
 TARGET = 1000  # timesteps/s on CPU
 
 

@@ -1,8 +1,10 @@
 """Native batched VectorEnv against SyncVectorEnv (`make bench`), measured in one run.
 
-Env-steps/s of VibratoryMixing-v0 (`features`, random actions) for N = 1, 4, 16, 64 envs:
+Env-steps/s of VibratoryMixing-v1 (`features`, random actions) for N = 1, 4, 16, 64 envs:
 the native env on 1 and 2 numba threads, and a SyncVectorEnv of the same envs; the ratios;
-and the resident memory of the native env before and after 10^5 env-steps.
+the native env at N = 16 on 2 threads against the engine's single-core cycles/s on the env's
+scenario with the lifts the same actions map to; and the resident memory of the native env
+before and after 10^5 env-steps.
 """
 
 from __future__ import annotations
@@ -13,19 +15,24 @@ import time
 import gymnasium as gym
 import numba
 import numpy as np
-from benchmarks_common import rss_mib
+from benchmarks_common import engine_cycles_per_s, env_lifts, rss_mib
 
 import seg_env  # noqa: F401
 
-ENV_ID = "seg_env/VibratoryMixing-v0"
+ENV_ID = "seg_env/VibratoryMixing-v1"
 TARGET_VS_SYNC = 2.0  # at N = 16; the aim is 3
 TARGET_THREADS = 1.7  # from 1 to 2 threads, N >= 16
+TARGET_VS_ENGINE = 1.7  # native N = 16 on 2 threads / the engine's single-core cycles/s
 
 
-def steps_per_s(envs: gym.vector.VectorEnv, env_steps: int, rng: np.random.Generator) -> float:
+def steps_per_s(envs: gym.vector.VectorEnv, env_steps: int, rng: np.random.Generator,
+                actions: np.ndarray | None = None) -> float:  # fmt: skip
     n = envs.num_envs
     calls = max(20, env_steps // n)
-    actions = rng.uniform(-1, 1, (calls, n, 5)).astype(np.float32)
+    if actions is None:
+        actions = rng.uniform(-1, 1, (calls, n, 5)).astype(np.float32)
+    else:
+        calls = actions.shape[0]
     t0 = time.perf_counter()
     for a in actions:
         envs.step(a)
@@ -67,6 +74,23 @@ def main() -> None:
         f"\ntargets: >= {TARGET_VS_SYNC}x sync at N = 16; >= {TARGET_THREADS}x from 1 to 2 "
         "threads for N >= 16"
     )
+    scenario, flat_actions, lifts = env_lifts(ENV_ID, 6400)
+    native = gym.make_vec(ENV_ID, num_envs=16, vectorization_mode="vector_entry_point")
+    native.reset(seed=0)
+    batches = flat_actions.reshape(-1, 16, 5)
+    steps_per_s(native, 0, rng, batches[:20])  # warm-up
+    engine_cycles_per_s(scenario, lifts[:500])
+    ratios = []
+    for _ in range(3):  # interleaved rounds, median ratio
+        numba.set_num_threads(1)
+        engine = engine_cycles_per_s(scenario, lifts)
+        numba.set_num_threads(threads)
+        ratios.append(steps_per_s(native, 0, rng, batches) / engine)
+    print(
+        f"native N = 16 on {threads} threads / the engine on 1 core ({scenario.name}, the "
+        f"same lifts): {sorted(ratios)[1]:.2f}x (target >= {TARGET_VS_ENGINE}x)"
+    )
+    native.close()
     native = gym.make_vec(ENV_ID, num_envs=16, vectorization_mode="vector_entry_point")
     native.reset(seed=0)
     steps_per_s(native, 2000, rng)

@@ -3,49 +3,28 @@
 from __future__ import annotations
 
 import copy
-from collections import OrderedDict
 from typing import Any, SupportsFloat
 
 import gymnasium as gym
 import numpy as np
-from gymnasium import spaces
 
-from seg_env import metrics, render
-from seg_env.codes import SMALL, SPECIES_VOID, WALL
-from seg_env.engine import Simulation
-from seg_env.engine.measures import BedMeter
-from seg_env.engine.rng import seed_stream
-from seg_env.scenario import Scenario, load_scenario
-
-TASKS = ("mixing", "separation")
-OBS_MODES = ("features", "image", "surface")
-ACTION_MODES = ("continuous", "discrete")
-INFO_KEYS = (
-    "cycle",
-    "segregation_index",
-    "lacey_index",
-    "intruders_at_surface",
-    "n_intruders",
-    "mean_lift",
-    "action_clipped",
-    "rewards",
+from seg_env import render
+from seg_env.beds import (
+    BedBatch,
+    TaskAttributes,
+    build_beds,
+    check_env_state,
+    draw_start,
+    env_state,
+    starting_state,
 )
-_BANK: OrderedDict[tuple, dict] = OrderedDict()  # (scenario, bed seed) -> settled start state
-_BANK_LIMIT = 256
+from seg_env.scenario import Scenario, load_scenario
+from seg_env.task import INFO_KEYS, info_of, total_reward
+
+__all__ = ["INFO_KEYS", "VibratoryBedEnv", "starting_state"]
 
 
-def starting_state(scenario: Scenario, bed_seed: int) -> dict:
-    """The settled initial bed of ``scenario`` made with ``bed_seed`` (cached per process)."""
-    key = (repr(scenario), bed_seed)
-    if key not in _BANK:
-        _BANK[key] = Simulation(scenario, seed=bed_seed).get_state()
-        if len(_BANK) > _BANK_LIMIT:
-            _BANK.popitem(last=False)
-    _BANK.move_to_end(key)
-    return _BANK[key]
-
-
-class VibratoryBedEnv(gym.Env):
+class VibratoryBedEnv(TaskAttributes, gym.Env):
     """Control the tapping of a granular bed, one cycle at a time.
 
     ## Description
@@ -55,12 +34,15 @@ class VibratoryBedEnv(gym.Env):
     of `docs/model.md`). Repeated tapping makes the intruders rise to the surface (the Brazil
     nut effect). The agent chooses the lift profile of each cycle.
 
-    - **VibratoryMixing-v0** (`task="mixing"`): keep the bed mixed while the vibration runs. It
+    - **VibratoryMixing-v1** (`task="mixing"`): keep the bed mixed while the vibration runs. It
       starts as the paper's experiments do: 16 medium intruders on the floor under 800 small
       particles (`mixing_medium`), and a mean lift of at least `min_mean_lift` rows is always
       applied (the process must keep vibrating).
-    - **VibratorySeparation-v0** (`task="separation"`): bring every intruder to the surface with
-      as little lift as possible (`fig14_medium`: 4 medium intruders on the floor).
+    - **VibratorySeparation-v1** (`task="separation"`): bring every intruder to the surface,
+      soon, with little lift (`fig14_medium`: 4 medium intruders on the floor).
+
+    Each task's parameters are a frozen :class:`seg_env.task.TaskParams` with per-task
+    defaults (`seg_env.task.TASKS`); the keyword arguments below override them.
 
     ## Action Space
 
@@ -103,14 +85,17 @@ class VibratoryBedEnv(gym.Env):
 
     ## Rewards
 
-    Per step, the sum of the terms in `info["rewards"]`:
+    Per step, the sum of the terms in `info["rewards"]` (`seg_env.task` says why):
 
-    - mixing: `segregation = -|S|` and `energy = -energy_cost * E`;
-    - separation: `progress = P_t - P_{t-1}`, with P the mean over intruders of their centre
-      height divided by the bed height, and `energy = -energy_cost * E`.
+    - mixing: `segregation = -segregation_weight * |S|` and `energy = -energy_cost * E`;
+    - separation: `time = -time_cost` per cycle until T_all, `energy = -energy_cost * E` and
+      `progress = progress_weight * (Phi' - Phi)`, a potential-based shaping term whose
+      potential Phi (minus the intruders' mean burial, 0 when all are up) adds only a
+      constant of the start bed to an episode that reaches T_all.
 
     E is the mass-weighted mean lift of the cycle (each column's lift weighted by the particle
-    cells in it) divided by `max_lift`, in [0, 1].
+    cells in it) divided by `max_lift`, in [0, 1]. Defaults: mixing `energy_cost` 0.1;
+    separation `time_cost` 1, `energy_cost` 0.05, `progress_weight` 20.
 
     ## Starting State
 
@@ -125,20 +110,28 @@ class VibratoryBedEnv(gym.Env):
     ## Episode End
 
     Separation terminates when every intruder is at the surface (T_all). Both tasks are
-    truncated after `max_episode_steps` = 200 cycles by the registered `TimeLimit`.
+    truncated after `max_episode_steps` = `horizon` = 200 cycles by the registered `TimeLimit`.
 
     ## Arguments
 
-    `scenario` (bundled name, YAML path, mapping or Scenario), `task` ("mixing" | "separation"),
-    `n_zones` (5), `max_lift` (5 rows, at most the headroom), `min_mean_lift` (rows; 1.0 for
-    mixing, 0 for separation), `energy_cost` (0.1 mixing, 0.002 separation), `obs` ("features" |
-    "image" | "surface"), `action` ("continuous" | "discrete"), `render_mode` ("rgb_array" |
-    "ansi" | "human"), `horizon` (200, cycles of the cycle-fraction feature), `n_bands` (3),
-    `bank_size` (16).
+    `scenario` (bundled name, YAML path, mapping or Scenario; default the task's),
+    `task` ("mixing" | "separation"), `obs` ("features" | "image" | "surface"), `action`
+    ("continuous" | "discrete"), `render_mode` ("rgb_array" | "ansi" | "human"), `bank_size`
+    (16), and the task parameters (`None` keeps the task's default): `n_zones` (5),
+    `max_lift` (5 rows, at most the headroom), `min_mean_lift` (rows; 1 mixing, 0
+    separation), `energy_cost`, `time_cost`, `segregation_weight`, `progress_weight`,
+    `horizon` (200, cycles of the cycle feature), `n_bands` (3).
 
     ## Version History
 
-    - v0: initial version.
+    - v1: the task written once (`seg_env.task`, `TaskParams`); separation's reward is a cost
+      per cycle until T_all plus energy, with potential-based shaping (v0 paid for the mean
+      intruder height, so a policy that never finished could outscore a fast one); the reward
+      terms are `time`, `energy`, `progress`. The engine follows rules part 1 (even lifts,
+      the rigid fall's straight drop, disk support: docs/model.md). `get_state()` holds
+      `potential` (was `progress`); the `simulation` property is gone (`snapshot()`,
+      `get_state()` and `cycle` remain).
+    - v0: initial version (retired).
     """
 
     metadata = {"render_modes": ["rgb_array", "ansi", "human"], "render_fps": 10}
@@ -147,91 +140,35 @@ class VibratoryBedEnv(gym.Env):
         self,
         scenario: Any = None,
         task: str = "mixing",
-        n_zones: int = 5,
-        max_lift: int = 5,
+        n_zones: int | None = None,
+        max_lift: int | None = None,
         min_mean_lift: float | None = None,
         energy_cost: float | None = None,
         obs: str = "features",
         action: str = "continuous",
         render_mode: str | None = None,
-        horizon: int = 200,
-        n_bands: int = 3,
+        horizon: int | None = None,
+        n_bands: int | None = None,
         bank_size: int = 16,
+        time_cost: float | None = None,
+        segregation_weight: float | None = None,
+        progress_weight: float | None = None,
     ) -> None:
-        if task not in TASKS:
-            raise ValueError(f"task: got {task!r}, expected one of {TASKS}")
-        if scenario is None:
-            scenario = "mixing_medium" if task == "mixing" else "fig14_medium"
-        self.scenario = load_scenario(scenario)
-        box = self.scenario.container
-        self.task = task
-        self.n_zones = _positive_int("n_zones", n_zones, box.width)
-        self.max_lift = _positive_int("max_lift", max_lift, box.headroom)
-        if min_mean_lift is None:
-            min_mean_lift = 1.0 if task == "mixing" else 0.0
-        if not _is_number(min_mean_lift) or not 0.0 <= float(min_mean_lift) <= self.max_lift:
-            raise ValueError(
-                f"min_mean_lift: got {min_mean_lift!r}, expected rows in [0, {self.max_lift}]"
-            )
-        self.min_mean_lift = float(min_mean_lift)
-        if energy_cost is None:
-            energy_cost = 0.1 if task == "mixing" else 0.002  # see docs/benchmarks.md
-        if not _is_number(energy_cost) or not np.isfinite(energy_cost) or energy_cost < 0:
-            raise ValueError(f"energy_cost: got {energy_cost!r}, expected a number >= 0")
-        self.energy_cost = float(energy_cost)
-        if obs not in OBS_MODES:
-            raise ValueError(f"obs: got {obs!r}, expected one of {OBS_MODES}")
-        if action not in ACTION_MODES:
-            raise ValueError(f"action: got {action!r}, expected one of {ACTION_MODES}")
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(
-                f"render_mode: got {render_mode!r}, expected one of "
-                f"{self.metadata['render_modes']} or None"
-            )
-        self.obs_mode = obs
-        self.action_mode = action
+        self.beds = build_beds(
+            1, scenario, task, obs, action, render_mode, self.metadata["render_modes"],
+            bank_size, n_zones=n_zones, max_lift=max_lift, min_mean_lift=min_mean_lift,
+            energy_cost=energy_cost, horizon=horizon, n_bands=n_bands, time_cost=time_cost,
+            segregation_weight=segregation_weight, progress_weight=progress_weight,
+        )  # fmt: skip
         self.render_mode = render_mode
-        self.horizon = _positive_int("horizon", horizon, 10**9)
-        self.n_bands = _positive_int("n_bands", n_bands, 64)
-        self.bank_size = _positive_int("bank_size", bank_size, 10**6)
-
-        width = box.width
-        self._rows = box.height + box.headroom  # normaliser of heights
-        centres = (np.arange(self.n_zones) + 0.5) * width / self.n_zones - 0.5
-        self._zone_centres = centres
-        self._columns = np.arange(width, dtype=np.float64)
-        self._zone_of_column = np.minimum((np.arange(width) * self.n_zones) // width,
-                                          self.n_zones - 1)  # fmt: skip
-        self._attenuation = box.profile.attenuation(width)
-        if action == "continuous":
-            self.action_space = spaces.Box(-1.0, 1.0, (self.n_zones,), np.float32)
-        else:
-            self.action_space = spaces.MultiDiscrete([self.max_lift + 1] * self.n_zones)
-        self._sim = Simulation(self.scenario, seed=0)
-        self._species = self._sim.snapshot()["particle_species"]
-        self._intruders = np.flatnonzero(self._species != SMALL)
-        self._n_species = int(self._species.max())
-        self._meter = self._make_meter()
-        self.observation_space = self._make_observation_space()
-        self._progress = 0.0
+        self.action_space = self.beds.action_space()
+        self.observation_space = self.beds.observation_space()
         self._window = None
 
-    # ------------------------------------------------------------------ spaces
-
-    def _make_observation_space(self) -> spaces.Box:
-        if self.obs_mode == "features":
-            n = self.n_zones * (1 + self.n_bands) + 3
-            low = np.zeros(n, np.float32)
-            high = np.ones(n, np.float32)
-            low[-2] = -1.0
-            return spaces.Box(low, high, (n,), np.float32)
-        if self.obs_mode == "image":
-            h, w = self._sim.state.owner.shape
-            return spaces.Box(0, 255, (3, h, w), np.uint8)
-        width = self.scenario.container.width
-        high = np.ones(2 * width, np.float32)
-        high[width:] = self._n_species
-        return spaces.Box(np.zeros(2 * width, np.float32), high, (2 * width,), np.float32)
+    @property
+    def cycle(self) -> int:
+        """Cycles the bed has run."""
+        return self.beds.cycle(0)
 
     # ------------------------------------------------------------------ the action
 
@@ -240,33 +177,8 @@ class VibratoryBedEnv(gym.Env):
         arr = np.asarray(action)
         if arr.shape != (self.n_zones,):
             raise ValueError(f"action: got shape {arr.shape}, expected ({self.n_zones},)")
-        if arr.dtype.kind not in "iuf" or arr.dtype == np.bool_:
-            raise ValueError(f"action: got dtype {arr.dtype}, expected numbers")
-        arr = arr.astype(np.float64)
-        if not np.all(np.isfinite(arr)):
-            raise ValueError(f"action: got {arr.tolist()}, expected finite values")
-        lift, clipped = self.lift_rows(arr[None])
-        return lift[0], bool(clipped[0])
-
-    def lift_rows(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The action pipeline on validated, finite float64 actions ``(n, n_zones)``: lifts
-        ``(n, width)`` int64 and, per row, whether it was clipped (the vector env shares it)."""
-        if self.action_mode == "continuous":
-            clipped = np.clip(actions, -1.0, 1.0)
-            commanded = (clipped + 1.0) / 2.0 * self.max_lift
-        else:
-            clipped = np.clip(np.floor(actions), 0, self.max_lift)
-            commanded = clipped
-        was_clipped = np.any(clipped != actions, axis=1)
-        lifts = np.empty((actions.shape[0], self._columns.size), np.int64)
-        for i, row in enumerate(commanded):
-            profile = np.interp(self._columns, self._zone_centres, row) * self._attenuation
-            mean = profile.mean()
-            if mean < self.min_mean_lift:
-                profile = profile + (self.min_mean_lift - mean)
-            profile = np.clip(profile, 0.0, self.max_lift)
-            lifts[i] = np.floor(profile + 0.5)
-        return lifts, was_clipped
+        lifts, clipped = self.beds.lifts_of(arr[None])
+        return lifts[0], bool(clipped[0])
 
     # ------------------------------------------------------------------ Gymnasium API
 
@@ -283,44 +195,26 @@ class VibratoryBedEnv(gym.Env):
         if "state" in options:
             self.set_state(options["state"])
         else:
-            bed = int(self.np_random.integers(self.bank_size))
-            self._sim.set_state(starting_state(self.scenario, bed))
-            stream_seed = int(self.np_random.integers(2**63 - 1))
-            self._sim.state.rng[:] = seed_stream(stream_seed)
-            self._measure()
-        m = self._measures
-        if "state" not in options:
-            self._progress = self._intruder_progress()
-        zero = {"segregation": 0.0, "energy": 0.0} if self.task == "mixing" else {
-            "progress": 0.0, "energy": 0.0}  # fmt: skip
-        return self._observation(m), self._info(0.0, False, zero)
+            bed, stream = draw_start(self.np_random, self.bank_size)
+            self.beds.load(0, starting_state(self.scenario, bed), stream)
+        return self.beds.observations()[0], info_of(self.beds.infos(), 0)
 
     def step(self, action: Any) -> tuple[np.ndarray, SupportsFloat, bool, bool, dict[str, Any]]:
-        lift, clipped = self.lift_from_action(action)
-        cells = self._measures.column_cells  # the bed before the lift
-        mean_lift = float(np.dot(cells, lift) / max(cells.sum(), 1))
-        self._sim.run_cycle(lift)
-        energy = -self.energy_cost * mean_lift / self.max_lift
-        m = self._measure()
-        if self.task == "mixing":
-            terms = {"segregation": -abs(self._s), "energy": energy}
-            terminated = False
-        else:
-            progress = self._intruder_progress()
-            terms = {"progress": progress - self._progress, "energy": energy}
-            self._progress = progress
-            terminated = bool(self._at_top.all())
-        reward = float(sum(terms.values()))
-        obs = self._observation(m)
+        arr = np.asarray(action)
+        if arr.shape != (self.n_zones,):
+            raise ValueError(f"action: got shape {arr.shape}, expected ({self.n_zones},)")
+        terms, ended = self.beds.step(arr[None], name="action")
+        obs = self.beds.observations()[0]
+        info = info_of(self.beds.infos(terms), 0)
         if self.render_mode == "human":
             self.render()
-        return obs, reward, terminated, False, self._info(mean_lift, clipped, terms)
+        return obs, float(total_reward(terms)[0]), bool(ended[0]), False, info
 
     def render(self) -> np.ndarray | str | None:
         if self.render_mode is None:
             gym.logger.warn("render() called without a render_mode; set one in make()")
             return None
-        snap = self._sim.snapshot()
+        snap = self.snapshot()
         if self.render_mode == "ansi":
             return render.text(snap)
         image = render.frame(snap)
@@ -339,36 +233,20 @@ class VibratoryBedEnv(gym.Env):
     # ------------------------------------------------------------------ state
 
     def get_state(self) -> dict[str, Any]:
-        """Everything needed to continue this episode exactly (engine, RNG, reward memory)."""
-        return {
-            "engine": self._sim.get_state(),
-            "np_random": copy.deepcopy(self.np_random.bit_generator.state),
-            "progress": self._progress,
-            "scenario": self.scenario.name,
-        }
+        """Everything needed to continue this episode exactly: the engine state, the env's
+        ``np_random`` and the reward memory (``potential``). The native vector env's
+        ``get_state(i)`` returns the same form, and either env's ``set_state`` takes it."""
+        return env_state(self.beds, 0, self.np_random.bit_generator.state)
 
     def set_state(self, state: dict[str, Any]) -> None:
         """Restore a state from :meth:`get_state`."""
-        keys = ("engine", "np_random", "progress", "scenario")
-        if not isinstance(state, dict) or any(k not in state for k in keys):
-            raise ValueError(f"state: expected a dict from get_state() with the keys {keys}")
-        if state.get("scenario") != self.scenario.name:
-            raise ValueError(
-                f"state: got scenario {state.get('scenario')!r}, expected {self.scenario.name!r}"
-            )
-        self._sim.set_state(state["engine"])
+        check_env_state(state, self.scenario)
+        self.beds.load(0, state["engine"], potential=float(state["potential"]))
         self.np_random.bit_generator.state = copy.deepcopy(state["np_random"])
-        self._progress = float(state["progress"])
-        self._measure()
 
     def snapshot(self) -> dict[str, Any]:
         """The engine's snapshot of the bed (see :meth:`Simulation.snapshot`)."""
-        return self._sim.snapshot()
-
-    @property
-    def simulation(self) -> Simulation:
-        """The underlying engine."""
-        return self._sim
+        return self.beds.snapshot(0)
 
     # ------------------------------------------------------------------ internals
 
@@ -380,74 +258,11 @@ class VibratoryBedEnv(gym.Env):
                 f"options['scenario']: got a {new.width} x {new.height} (+{new.headroom}) "
                 f"container, expected {old.width} x {old.height} (+{old.headroom}) (the spaces)"
             )
-        sim = Simulation(scenario, seed=0)
-        species = sim.snapshot()["particle_species"]
-        if self.obs_mode == "surface" and species.max() > self._n_species:
+        beds = BedBatch(scenario, self.params, 1, self.obs_mode, self.action_mode,
+                        self.bank_size)  # fmt: skip
+        if self.obs_mode == "surface" and beds.layout.n_species > self.beds.layout.n_species:
             raise ValueError("options['scenario']: more species than the observation space")
-        self.scenario = scenario
-        self._sim = sim
-        self._species = species
-        self._intruders = np.flatnonzero(species != SMALL)
-        self._attenuation = scenario.container.profile.attenuation(new.width)
-        self._meter = self._make_meter()
-
-    def _make_meter(self) -> BedMeter:
-        box = self.scenario.container
-        bin_size = 2 * metrics.intruder_diameter(self._sim.snapshot())
-        return BedMeter(self._species, box.width, box.height + box.headroom, self.n_zones,
-                        self.n_bands, bin_size)  # fmt: skip
-
-    def _measure(self):
-        """Measure the bed now; keeps S and the intruders at the surface for the step."""
-        state = self._sim.state
-        self._measures = m = self._meter.measure(state.owner, state.centre)
-        self._s = self._meter.segregation_index(state.centre, m)
-        self._at_top = self._meter.at_surface(m)
-        return m
-
-    def _intruder_progress(self) -> float:
-        if self._intruders.size == 0:
-            return 0.0
-        z = self._sim.state.centre[self._intruders, 0].astype(np.float64) - 1.0
-        return float(np.mean(z) / max(float(self._measures.surface.mean()), 1.0))
-
-    def _observation(self, m) -> np.ndarray:
-        if self.obs_mode == "image":
-            owner = self._sim.state.owner[::-1]  # floor at the bottom row
-            species = np.where(owner >= 0, self._species[np.maximum(owner, 0)], SPECIES_VOID)
-            image = (
-                np.stack([species == SMALL, species > SMALL, owner == WALL]).astype(np.uint8) * 255
-            )
-            return np.ascontiguousarray(image)
-        if self.obs_mode == "surface":
-            top = np.where(
-                m.top_owner >= 0, self._species[np.maximum(m.top_owner, 0)], SPECIES_VOID
-            )
-            return np.concatenate([m.surface / self._rows, top]).astype(np.float32)
-        per_zone = np.bincount(self._zone_of_column, minlength=self.n_zones)
-        zones = np.bincount(self._zone_of_column, weights=m.surface, minlength=self.n_zones)
-        zones = zones / per_zone / self._rows
-        bands = m.band_intruder / np.maximum(m.band_total, 1)
-        z = self._sim.state.centre[self._intruders, 0] - 1.0
-        mean_z = z.mean() / self._rows if self._intruders.size else 0.0
-        s = 0.0 if not np.isfinite(self._s) else float(np.clip(self._s, -1.0, 1.0))
-        cycle = min(self._sim.cycle / self.horizon, 1.0)
-        out = np.concatenate([zones, bands, [mean_z, s, cycle]])
-        return np.clip(out, self.observation_space.low, self.observation_space.high).astype(
-            np.float32
-        )
-
-    def _info(self, mean_lift: float, clipped: bool, terms: dict) -> dict[str, Any]:
-        return {
-            "cycle": self._sim.cycle,
-            "segregation_index": self._s,
-            "lacey_index": self._meter.lacey_index(self._measures),
-            "intruders_at_surface": int(self._at_top.sum()),
-            "n_intruders": int(self._intruders.size),
-            "mean_lift": mean_lift,
-            "action_clipped": clipped,
-            "rewards": dict(terms),
-        }
+        self.beds = beds
 
     def _show(self, image: np.ndarray) -> None:
         try:
@@ -466,17 +281,3 @@ class VibratoryBedEnv(gym.Env):
         pygame.display.update()
         self._clock.tick(self.metadata["render_fps"])
         return None
-
-
-def _is_number(value: Any) -> bool:
-    return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)
-
-
-def _positive_int(name: str, value: Any, maximum: int) -> int:
-    if (
-        isinstance(value, bool)
-        or not isinstance(value, (int, np.integer))
-        or not (1 <= value <= maximum)
-    ):
-        raise ValueError(f"{name}: got {value!r}, expected an integer in [1, {maximum}]")
-    return int(value)

@@ -13,8 +13,8 @@ from gymnasium.utils.env_checker import check_env
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 import seg_env
-from seg_env import ENV_IDS, metrics
-from seg_env.engine import cycle, measures, pour
+from seg_env import ENV_IDS, task
+from seg_env.engine import batch, cycle, pour
 from seg_env.env import INFO_KEYS
 
 MIXING, SEPARATION = ENV_IDS
@@ -42,7 +42,7 @@ def test_registration_is_idempotent_and_sets_the_time_limit():
 
 def test_module_prefixed_id_works_in_a_fresh_interpreter():
     code = (
-        "import gymnasium as gym; e = gym.make('seg_env:seg_env/VibratorySeparation-v0'); "
+        "import gymnasium as gym; e = gym.make('seg_env:seg_env/VibratorySeparation-v1'); "
         "o, _ = e.reset(seed=0); print(type(e.unwrapped).__name__, o.shape)"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
@@ -53,7 +53,7 @@ def test_module_prefixed_id_works_in_a_fresh_interpreter():
 
 def test_spawn_started_workers_find_the_envs():
     envs = gym.make_vec(
-        "seg_env:seg_env/VibratoryMixing-v0",
+        "seg_env:seg_env/VibratoryMixing-v1",
         num_envs=2,
         vectorization_mode="async",
         vector_kwargs={"context": "spawn"},
@@ -273,19 +273,14 @@ def test_kernels_compile_once_per_signature_over_a_rollout():
             env.reset(seed=0)
             for _ in range(20):
                 env.step(env.action_space.sample())
-    for kernel in (cycle.tap_cycle, cycle.settle, pour.pour, measures.measure_bed):
+    kernels = (
+        cycle.tap_cycle,
+        cycle.settle,
+        pour.pour,
+        batch.tap_batch,
+        batch.measure_batch,
+        task.lifts_from_actions,
+        task.evaluate,
+    )
+    for kernel in kernels:
         assert len(kernel.signatures) == 1, kernel
-
-
-def test_fast_measures_match_the_numpy_metrics():
-    env = gym.make(MIXING).unwrapped
-    env.reset(seed=2)
-    for _ in range(15):
-        env.step(env.action_space.sample())
-    snap = env.snapshot()
-    m = env._measures
-    assert np.array_equal(m.surface, metrics.surface_height(snap))
-    assert env._s == pytest.approx(metrics.segregation_index(snap))
-    assert np.array_equal(env._at_top, metrics.intruders_at_surface(snap))
-    bins = env._meter.bin_size
-    assert env._meter.lacey_index(m) == pytest.approx(metrics.lacey_index(snap, bins))

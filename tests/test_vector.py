@@ -9,8 +9,9 @@ import numpy as np
 import pytest
 from stable_baselines3.common.vec_env import DummyVecEnv, VecCheckNan, VecMonitor, VecNormalize
 
+from agents.sb3 import SB3VecEnv
 from seg_env import ENV_IDS
-from seg_env.vector import SB3VecEnv, VibratoryBedVectorEnv
+from seg_env.vector import VibratoryBedVectorEnv
 
 MIXING, SEPARATION = ENV_IDS
 
@@ -25,11 +26,14 @@ def same(a, b) -> bool:
     return a.dtype == b.dtype and a.shape == b.shape and np.array_equal(a, b, equal_nan=True)
 
 
-def run(envs, steps, seed=7, n_zones=5):
+def run(envs, steps, seed=7, n_zones=5, action="continuous"):
     rng = np.random.default_rng(seed)
     out = [envs.reset(seed=seed)]
     for _ in range(steps):
-        actions = rng.uniform(-1.1, 1.1, (envs.num_envs, n_zones)).astype(np.float32)
+        if action == "continuous":
+            actions = rng.uniform(-1.1, 1.1, (envs.num_envs, n_zones)).astype(np.float32)
+        else:
+            actions = rng.integers(0, 7, (envs.num_envs, n_zones))
         out.append(envs.step(actions))
     envs.close()
     return out
@@ -37,12 +41,13 @@ def run(envs, steps, seed=7, n_zones=5):
 
 @pytest.mark.parametrize("env_id", ENV_IDS)
 @pytest.mark.parametrize("obs", ["features", "image", "surface"])
-def test_native_equals_sync_across_episode_ends(env_id, obs):
-    kwargs = {"max_episode_steps": 9, "obs": obs}
+@pytest.mark.parametrize("action", ["continuous", "discrete"])
+def test_native_equals_sync_across_episode_ends(env_id, obs, action):
+    kwargs = {"max_episode_steps": 9, "obs": obs, "action": action}
     native = gym.make_vec(env_id, num_envs=3, vectorization_mode="vector_entry_point", **kwargs)
     assert isinstance(native.unwrapped, VibratoryBedVectorEnv)
     sync = gym.make_vec(env_id, num_envs=3, vectorization_mode="sync", **kwargs)
-    a, b = run(native, 25), run(sync, 25)
+    a, b = run(native, 25, action=action), run(sync, 25, action=action)
     assert sum(bool(np.any(step[3])) for step in a[1:]) >= 2, "episodes must end in the run"
     for k, (x, y) in enumerate(zip(a, b, strict=True)):
         assert same(x, y), f"step {k} differs"
@@ -122,7 +127,8 @@ def test_short_ppo_run_on_the_adapter(tmp_path):
     code = f"""
 import numpy as np
 from stable_baselines3 import PPO
-from seg_env.vector import SB3VecEnv, VibratoryBedVectorEnv
+from agents.sb3 import SB3VecEnv
+from seg_env.vector import VibratoryBedVectorEnv
 vec = SB3VecEnv(VibratoryBedVectorEnv(num_envs=4, max_episode_steps=50))
 model = PPO("MlpPolicy", vec, n_steps=64, batch_size=64, n_epochs=1, seed=0, verbose=0,
             device="cpu")
@@ -143,7 +149,10 @@ def test_pickled_vector_env_keeps_its_envs_on_the_stacked_lattices():
     envs = VibratoryBedVectorEnv(num_envs=2, task="separation")
     envs.reset(seed=0)
     twin = pickle.loads(pickle.dumps(envs))
+    envs.step(np.zeros((2, 5), np.float32))
     twin.step(np.zeros((2, 5), np.float32))
-    assert twin.envs[0].simulation.cycle == 1
-    state = twin.envs[1].get_state()
-    assert state["progress"] == twin._progress[1]
+    assert twin.beds.cycle(0) == 1
+    assert np.array_equal(twin.beds.state["owner"], envs.beds.state["owner"])
+    a, b = twin.get_state(1), envs.get_state(1)
+    assert same(a["engine"], b["engine"]) and a["potential"] == b["potential"]
+    assert a["np_random"] == b["np_random"]

@@ -15,10 +15,10 @@ default:
   ent_coef: 0.0
   policy_kwargs: "dict(net_arch=[64, 64])"
 
-seg_env/VibratoryMixing-v0:
+seg_env/VibratoryMixing-v1:
   gamma: 0.99
   env_kwargs: {obs: features, action: continuous}
 
-seg_env/VibratorySeparation-v0:
+seg_env/VibratorySeparation-v1:
   gamma: 0.98
   env_kwargs: {obs: features, action: continuous}

@@ -38,12 +38,14 @@ def tap_batch(lift, mask, out, lat, tab, prm, scr):
 
 
 @njit(cache=True, parallel=True)
-def measure_batch(owner, centre, species, zone_of_column, n_zones, n_bands, bin_size, surface,
-                  top_owner, band_total, band_intruder, bin_total, bin_intruder, bin_particles,
-                  column_cells, n_bins, lacey):  # fmt: skip
-    """:func:`measure_bed` of every lattice, in parallel; ``n_bins[i]`` and ``lacey[i]`` get its
-    bin count and Lacey index."""
+def measure_batch(mask, owner, centre, species, zone_of_column, n_zones, n_bands, bin_size,
+                  surface, top_owner, band_total, band_intruder, bin_total, bin_intruder,
+                  bin_particles, column_cells, n_bins, lacey):  # fmt: skip
+    """:func:`measure_bed` of every lattice ``i`` with ``mask[i]``, in parallel; ``n_bins[i]``
+    and ``lacey[i]`` get its bin count and Lacey index."""
     for i in prange(owner.shape[0]):
+        if not mask[i]:
+            continue
         n_bins[i], lacey[i] = measure_bed(
             owner[i], centre[i], species, zone_of_column, n_zones, n_bands, bin_size,
             surface[i], top_owner[i], band_total[i], band_intruder[i], bin_total[i],

@@ -111,66 +111,29 @@ def lacey(cells, intruder, particles):
 
 @dataclass
 class BedMeasures:
-    """Measures of one bed, computed by :func:`measure_bed` (arrays are reused)."""
+    """The outputs of :func:`measure_bed` for a batch of N lattices (leading axis), reused from
+    cycle to cycle; ``n_bins`` and ``lacey`` per lattice."""
 
-    surface: np.ndarray
-    top_owner: np.ndarray
-    column_cells: np.ndarray
-    band_total: np.ndarray
-    band_intruder: np.ndarray
-    bin_total: np.ndarray
-    bin_intruder: np.ndarray
-    bin_particles: np.ndarray
-    n_bins: int = 0
-    lacey: float = float("nan")
+    surface: np.ndarray  # (N, W)
+    top_owner: np.ndarray  # (N, W)
+    column_cells: np.ndarray  # (N, W)
+    band_total: np.ndarray  # (N, n_zones * n_bands)
+    band_intruder: np.ndarray  # (N, n_zones * n_bands)
+    bin_total: np.ndarray  # (N, bins)
+    bin_intruder: np.ndarray  # (N, bins)
+    bin_particles: np.ndarray  # (N, bins)
+    n_bins: np.ndarray  # (N,)
+    lacey: np.ndarray  # (N,)
 
+    @classmethod
+    def empty(cls, n: int, width: int, height: int, n_zones: int, n_bands: int,
+              bin_size: int) -> BedMeasures:  # fmt: skip
+        """Zeroed outputs for ``n`` lattices of ``width`` columns and ``height`` rows."""
+        bins = (-(-width // bin_size)) * (-(-height // bin_size))
 
-class BedMeter:
-    """Measures a lattice of fixed shape, with preallocated outputs."""
+        def zeros(m: int) -> np.ndarray:
+            return np.zeros((n, m), np.int64)
 
-    def __init__(self, species: np.ndarray, width: int, height: int, n_zones: int,
-                 n_bands: int, bin_size: int) -> None:  # fmt: skip
-        self.species = np.ascontiguousarray(species, np.int32)
-        self.zone_of_column = np.minimum((np.arange(width) * n_zones) // width, n_zones - 1)
-        self.n_zones, self.n_bands, self.bin_size = n_zones, n_bands, bin_size
-        n_bins = (-(-width // bin_size)) * (-(-height // bin_size))
-        self.out = BedMeasures(
-            surface=np.zeros(width, np.int64),
-            top_owner=np.zeros(width, np.int64),
-            column_cells=np.zeros(width, np.int64),
-            band_total=np.zeros(n_zones * n_bands, np.int64),
-            band_intruder=np.zeros(n_zones * n_bands, np.int64),
-            bin_total=np.zeros(n_bins, np.int64),
-            bin_intruder=np.zeros(n_bins, np.int64),
-            bin_particles=np.zeros(n_bins, np.int64),
-        )
-        self.small = self.species == SMALL
-        self.intruders = np.flatnonzero(~self.small)
-
-    def measure(self, owner: np.ndarray, centre: np.ndarray) -> BedMeasures:
-        o = self.out
-        n_bins, lacey_m = measure_bed(owner, centre, self.species, self.zone_of_column,
-                                      self.n_zones, self.n_bands, self.bin_size, o.surface,
-                                      o.top_owner, o.band_total, o.band_intruder, o.bin_total,
-                                      o.bin_intruder, o.bin_particles,
-                                      o.column_cells)  # fmt: skip
-        o.n_bins, o.lacey = int(n_bins), float(lacey_m)
-        return o
-
-    def segregation_index(self, centre: np.ndarray, m: BedMeasures) -> float:
-        """S, as :func:`seg_env.metrics.segregation_index`."""
-        if self.intruders.size == 0 or not self.small.any():
-            return float("nan")
-        z = centre[:, 0].astype(np.float64) - 1.0
-        bed = max(float(m.surface.mean()), 1.0)
-        return float((z[~self.small].mean() - z[self.small].mean()) / bed)
-
-    def at_surface(self, m: BedMeasures) -> np.ndarray:
-        """Per intruder (id order): does it hold some column's top cell?"""
-        shown = np.zeros(self.species.shape[0] + 1, bool)
-        shown[m.top_owner] = True  # -1 (empty column) lands on the spare last slot
-        return shown[self.intruders]
-
-    def lacey_index(self, m: BedMeasures) -> float:
-        """Lacey's index of the measured bed (see :func:`lacey`)."""
-        return m.lacey
+        return cls(zeros(width), zeros(width), zeros(width), zeros(n_zones * n_bands),
+                   zeros(n_zones * n_bands), zeros(bins), zeros(bins), zeros(bins),
+                   np.zeros(n, np.int64), np.full(n, np.nan))  # fmt: skip

@@ -32,6 +32,25 @@ def seed_stream(seed: int, lattice: int = 0) -> np.ndarray:
     return np.array([mix64(mix64(int(seed)) ^ mix64(GOLDEN * (int(lattice) + 1)))], np.uint64)
 
 
+FORK = 0xD1B54A32D192ED03  # salt of forked streams
+
+
+def _mix64_array(z: np.ndarray) -> np.ndarray:
+    """:func:`mix64` of every element of a uint64 array (wrapping arithmetic)."""
+    z = (z ^ (z >> np.uint64(30))) * np.uint64(MIX1)
+    z = (z ^ (z >> np.uint64(27))) * np.uint64(MIX2)
+    return z ^ (z >> np.uint64(31))
+
+
+def fork_streams(source: int | np.integer, lattices: np.ndarray) -> np.ndarray:
+    """Fresh stream states for the lattices numbered ``lattices``, derived from the state
+    ``source`` of the stream they are forked from (uint64 ``(len(lattices),)``): the same
+    source and index always give the same stream, different indices different ones."""
+    index = np.asarray(lattices, np.uint64) + np.uint64(1)
+    salted = np.uint64(mix64(int(source) ^ FORK))
+    return _mix64_array(salted ^ _mix64_array(index * np.uint64(GOLDEN)))
+
+
 @njit(cache=True)
 def next_u64(rng: np.ndarray) -> np.uint64:
     """Advance the stream and return 64 random bits."""

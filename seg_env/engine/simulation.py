@@ -10,7 +10,14 @@ from typing import Any
 import numpy as np
 
 from seg_env.codes import SPECIES_VOID, SPECIES_WALL, VOID, WALL
-from seg_env.engine.state import STATE_FIELDS, LatticeState, initial_lattice, tap
+from seg_env.engine.state import (
+    STATE_FIELDS,
+    LatticeState,
+    checked_state,
+    initial_lattice,
+    particle_species,
+    tap,
+)
 from seg_env.scenario import Scenario, load_scenario
 
 
@@ -40,8 +47,7 @@ class Simulation:
         self.scenario: Scenario = load_scenario(scenario)
         self.seed = seed
         self._state, self._work = initial_lattice(self.scenario, seed)
-        sid = np.array([g.species_id for g in self.scenario.particles for _ in range(g.count)])
-        self._particle_species = sid.astype(np.int32)
+        self._particle_species = particle_species(self.scenario)
         self._default_lift = np.ascontiguousarray(self.scenario.lift_profile(), np.int64)
 
     # ------------------------------------------------------------------ stepping
@@ -98,23 +104,9 @@ class Simulation:
     # ------------------------------------------------------------------ reading
 
     def snapshot(self) -> dict[str, Any]:
-        """Copies of what the lattice shows (grid arrays include walls; row 0 is the floor).
-
-        - ``species`` (H, W) int16: -1 wall, 0 void, 1 small, 2 medium, 3 large, 4.. further;
-        - ``particle_id`` (H, W) int32: the particle on each cell, -1 where none;
-        - ``particle_species`` (N,) int32 and ``particle_centre`` (N, 2) int32 (grid row, col);
-        - ``cycle`` int.
-        """
-        owner = self._state.owner
-        species = np.where(owner >= 0, self._particle_species[np.maximum(owner, 0)], SPECIES_VOID)
-        species = np.where(owner == WALL, SPECIES_WALL, species).astype(np.int16)
-        return {
-            "species": species,
-            "particle_id": np.where(owner >= 0, owner, VOID).astype(np.int32),
-            "particle_species": self._particle_species.copy(),
-            "particle_centre": self._state.centre.copy(),
-            "cycle": self.cycle,
-        }
+        """Copies of what the lattice shows: see :func:`snapshot_of`."""
+        return snapshot_of(self._state.owner, self._state.centre, self._particle_species,
+                           self.cycle)  # fmt: skip
 
     @property
     def state(self) -> LatticeState:
@@ -127,20 +119,27 @@ class Simulation:
 
     def set_state(self, state: Mapping[str, np.ndarray]) -> None:
         """Restore a state from :meth:`get_state` (of a simulation of the same scenario)."""
-        arrays = {}
-        for key, dtype in STATE_FIELDS.items():
-            if key not in state:
-                raise ValueError(f"state: missing {key!r}, expected the keys {list(STATE_FIELDS)}")
-            value = np.asarray(state[key])
-            mine = getattr(self._state, key)
-            if value.shape != mine.shape or value.dtype != dtype:
-                raise ValueError(
-                    f"state[{key!r}]: got {value.dtype}{value.shape}, expected "
-                    f"{np.dtype(dtype)}{mine.shape} (this scenario)"
-                )
-            arrays[key] = value
-        if not np.array_equal(arrays["kind"], self._state.kind):
-            raise ValueError("state['kind']: got other species, expected this scenario's")
+        arrays = checked_state(state, self._state)
         for key, value in arrays.items():  # in place: views into batched arrays stay valid
             np.copyto(getattr(self._state, key), value)
         self._work.fresh_stamp()
+
+
+def snapshot_of(owner: np.ndarray, centre: np.ndarray, species_of: np.ndarray,
+                cycle: int) -> dict[str, Any]:  # fmt: skip
+    """Copies of what a lattice shows (grid arrays include walls; row 0 is the floor).
+
+    - ``species`` (H, W) int16: -1 wall, 0 void, 1 small, 2 medium, 3 large, 4.. further;
+    - ``particle_id`` (H, W) int32: the particle on each cell, -1 where none;
+    - ``particle_species`` (N,) int32 and ``particle_centre`` (N, 2) int32 (grid row, col);
+    - ``cycle`` int.
+    """
+    species = np.where(owner >= 0, species_of[np.maximum(owner, 0)], SPECIES_VOID)
+    species = np.where(owner == WALL, SPECIES_WALL, species).astype(np.int16)
+    return {
+        "species": species,
+        "particle_id": np.where(owner >= 0, owner, VOID).astype(np.int32),
+        "particle_species": np.array(species_of, np.int32),
+        "particle_centre": centre.copy(),
+        "cycle": int(cycle),
+    }

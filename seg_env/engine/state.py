@@ -9,6 +9,7 @@ Row indices increase upward.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
@@ -47,6 +48,34 @@ class LatticeState:
 
     def copy(self) -> LatticeState:
         return LatticeState(**{k: getattr(self, k).copy() for k in STATE_FIELDS})
+
+
+def particle_species(scenario: Scenario) -> np.ndarray:
+    """The species id of every particle, in id order, int32."""
+    ids = [g.species_id for g in scenario.particles for _ in range(g.count)]
+    return np.array(ids, np.int32)
+
+
+def checked_state(state: Mapping[str, np.ndarray], like: LatticeState | Mapping[str, np.ndarray],
+                  ) -> dict[str, np.ndarray]:  # fmt: skip
+    """The arrays of ``state`` (from ``get_state``) after checking them against the lattice
+    ``like`` (same fields, dtypes, shapes and species); a ValueError names what differs."""
+    arrays = {}
+    for key, dtype in STATE_FIELDS.items():
+        if not isinstance(state, Mapping) or key not in state:
+            raise ValueError(f"state: missing {key!r}, expected the keys {list(STATE_FIELDS)}")
+        value = np.asarray(state[key])
+        mine = like[key] if isinstance(like, Mapping) else getattr(like, key)
+        if value.shape != mine.shape or value.dtype != dtype:
+            raise ValueError(
+                f"state[{key!r}]: got {value.dtype}{value.shape}, expected "
+                f"{np.dtype(dtype)}{mine.shape} (this scenario)"
+            )
+        arrays[key] = value
+    kind = like["kind"] if isinstance(like, Mapping) else like.kind
+    if not np.array_equal(arrays["kind"], kind):
+        raise ValueError("state['kind']: got other species, expected this scenario's")
+    return arrays
 
 
 def species_r2(scenario: Scenario) -> tuple[int, ...]:

@@ -135,12 +135,21 @@ class InitialState:
     method: str = "pour"
     pour_rate: int = 8  # particles dropped per sub-step
     max_substeps: int = 200_000  # cap on the sub-steps of making the bed
+    pour_width: int = 0  # columns of the pour's source, centred; 0: the whole width
 
     def __post_init__(self) -> None:
         if self.method not in INITIAL_METHODS:
             raise _fail("", "initial.method", self.method, f"one of {INITIAL_METHODS}")
         _int("", "initial.pour_rate", self.pour_rate)
         _int("", "initial.max_substeps", self.max_substeps)
+        _int("", "initial.pour_width", self.pour_width, minimum=0)
+
+    def source_columns(self, width: int) -> tuple[int, int]:
+        """First and last inner column (0-based) of the pour's source in a container of
+        ``width`` columns: the ``pour_width`` middle ones, or all of them."""
+        w = width if self.pour_width == 0 else min(self.pour_width, width)
+        first = (width - w) // 2
+        return first, first + w - 1
 
 
 @dataclass(frozen=True)
@@ -154,6 +163,7 @@ class Dynamics:
     fall_jitter: float = 0.0  # rigid fall only: probability of a random SW/SE step (off)
     quiet_substeps: int = 3  # K: a cycle ends after K sub-steps in which nothing moved
     max_substeps: int = 2000  # cap on the sub-steps of one cycle
+    angle_of_repose: float = 24.0  # degrees: surface grains flow down steeper slopes
 
     def __post_init__(self) -> None:
         _float("", "dynamics.restitution", self.restitution, 0.0, 1.0)
@@ -164,6 +174,7 @@ class Dynamics:
         _float("", "dynamics.fall_jitter", self.fall_jitter, 0.0, 1.0)
         _int("", "dynamics.quiet_substeps", self.quiet_substeps)
         _int("", "dynamics.max_substeps", self.max_substeps)
+        _float("", "dynamics.angle_of_repose", self.angle_of_repose, 0.0, 60.0)
 
 
 @dataclass(frozen=True)

@@ -28,7 +28,8 @@ def reference_of(sim: Simulation) -> ReferenceLattice:
 
 def reference_of_state(state, sc) -> ReferenceLattice:
     d = sc.dynamics
-    return ReferenceLattice(state, species_r2(sc), d.restitution, d.friction, d.max_speed)
+    return ReferenceLattice(state, species_r2(sc), d.restitution, d.friction, d.max_speed,
+                            d.angle_of_repose)  # fmt: skip
 
 
 def lift_both(sim: Simulation, rng: np.random.Generator, cycle: int) -> ReferenceLattice:
@@ -183,10 +184,11 @@ def test_the_pour_matches_the_reference(fall):
     ref = reference_of_state(state, sc)
     queue = np.arange(state.kind.shape[0], dtype=np.int32)[::-1].copy()  # intruders first
     top_row = state.owner.shape[0] - 2
-    got = pour(queue, 3, top_row, sc.container.width, 5000,
+    source = sc.initial.source_columns(sc.container.width)
+    got = pour(queue, 3, top_row, sc.container.width, source, 5000,
                *kernel_args(state, work, work.tables, sc.dynamics))  # fmt: skip
-    want = ref.pour([int(p) for p in queue], 3, top_row, sc.container.width, 5000, fall,
-                    sc.dynamics.fall_jitter)  # fmt: skip
+    want = ref.pour([int(p) for p in queue], 3, top_row, sc.container.width, source, 5000,
+                    fall, sc.dynamics.fall_jitter)  # fmt: skip
     assert (int(got[0]), int(got[1])) == want and want[1] == queue.shape[0]
     theirs = ref.to_state()
     for key in STATE_FIELDS:

@@ -14,18 +14,21 @@ the order is the same.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 
 import numpy as np
 
-from seg_env.codes import FALL_RIGID, FALL_SYNCHRONOUS
+from seg_env.codes import FALL_RIGID, FALL_SYNCHRONOUS, SQRT3_HALF
 from seg_env.engine.templates import ShapeTables
 from seg_env.scenario import Dynamics
 
 LATTICE_FIELDS = ("owner", "counters", "centre", "kind", "vdir", "speed", "rng")
 SCRATCH_FIELDS = ("stamp", "active", "move", "awake", "order", "flags")
 PARAMETER_FIELDS = ("restitution", "friction", "max_speed", "fall", "fall_jitter",
-                    "quiet_substeps", "max_substeps")  # fmt: skip
+                    "quiet_substeps", "max_substeps", "flow_window", "flow_drop")  # fmt: skip
+# flow_window and flow_drop are derived from ``angle_of_repose`` (:func:`repose_window`)
+REPOSE_WINDOWS = range(4, 17)  # columns a surface grain looks ahead to judge the slope
 
 
 def fall_code(dyn: Dynamics) -> int:
@@ -33,10 +36,35 @@ def fall_code(dyn: Dynamics) -> int:
     return FALL_RIGID if dyn.fall == "rigid" else FALL_SYNCHRONOUS
 
 
+def repose_window(angle: float) -> tuple[int, int]:
+    """The surface-flow rule's window ``W`` (columns) and drop ``d`` (rows) for an angle of
+    repose of ``angle`` degrees: a surface particle flows when the surface ``k <= W`` columns
+    beyond its edge lies more than ``(k * d) // W`` rows below its lowest cell, so the steepest
+    stable slope is ``d`` rows per ``W`` columns, ``atan(d * sqrt(3)/2 / W)``. ``(W, d)`` is
+    the best whole-row approximation of ``tan(angle)`` with ``W`` in 4..16 (the shortest ``W``
+    among equals): a window rather than the nearest-neighbour rule, whose only angles on this
+    lattice are 60 and about 41 degrees."""
+    rows_per_column = math.tan(math.radians(angle)) / SQRT3_HALF
+
+    def error(w: int) -> float:
+        d = round(w * rows_per_column)
+        return abs(math.degrees(math.atan(d * SQRT3_HALF / w)) - angle)
+
+    window = min(REPOSE_WINDOWS, key=lambda w: (round(error(w), 9), w))
+    return window, int(round(window * rows_per_column))
+
+
+def repose_angle(window: int, drop: int) -> float:
+    """The steepest stable slope of the rule, degrees (the angle ``(W, d)`` stands for)."""
+    return math.degrees(math.atan(drop * SQRT3_HALF / window))
+
+
 def parameters(dyn: Dynamics) -> tuple:
     """``prm``: the rule parameters, typed as the kernels read them."""
+    window, drop = repose_window(dyn.angle_of_repose)
     return (float(dyn.restitution), float(dyn.friction), int(dyn.max_speed), fall_code(dyn),
-            float(dyn.fall_jitter), int(dyn.quiet_substeps), int(dyn.max_substeps))  # fmt: skip
+            float(dyn.fall_jitter), int(dyn.quiet_substeps), int(dyn.max_substeps), window,
+            drop)  # fmt: skip
 
 
 def lattice_block(arrays: Mapping[str, np.ndarray] | object) -> tuple[np.ndarray, ...]:

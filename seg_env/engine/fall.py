@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from numba import njit
 
-from seg_env.codes import DOWN2, FALL, N_DIRECTIONS, NE, NW, REST, SE, SW, VOID, WALL, E, W
+from seg_env.codes import DOWN2, FALL, N_DIRECTIONS, REST, SE, SW, VOID, WALL
 from seg_env.engine.rng import rand_below, rand_unit
 from seg_env.engine.steps import (
     STAY,
@@ -24,8 +24,10 @@ from seg_env.engine.steps import (
     drop_free,
     edge_unclaimed,
     edge_vacant,
+    flow_step,
     move_now,
     neighbour,
+    on_surface,
     rest_step,
     start_moving,
     wake_around,
@@ -35,11 +37,13 @@ MOVED, PENDING, VISITED, MARKED = 1, 2, 4, 8  # bits of ``flags`` in the rigid s
 
 
 @njit(cache=True, inline="always")
-def shuffled_candidates(owner, centre, kind, vdir, speed, rng, ncells, lead, nlead, contact,
-                        ncontact, side, awake, active, now, start):  # fmt: skip
+def shuffled_candidates(owner, centre, kind, vdir, speed, rng, ncells, lead, nlead, extent,
+                        contact, ncontact, side, window, drop, awake, active, now,
+                        start):  # fmt: skip
     """Gather into ``active`` the awake particles (in id order) that move or would leave rest
-    (:func:`rest_step`), clear the flag of the resting ones that stay, shuffle; returns how
-    many. ``start``: set a leaving particle going here (the synchronous update)."""
+    (:func:`rest_step`, :func:`flow_step`), clear the flag of the resting ones that stay,
+    shuffle; returns how many. ``start``: set a leaving particle going here (the synchronous
+    update)."""
     n_awake = 0
     for p in range(centre.shape[0]):  # branch-free gather of the awake ids, in id order
         active[n_awake] = p
@@ -57,14 +61,18 @@ def shuffled_candidates(owner, centre, kind, vdir, speed, rng, ncells, lead, nle
             t = kind[p]
             if ncells[t] == 1:  # single cell: its SW and SE neighbours, read here (no helper)
                 if owner[r - 1, c - 1 + par] != VOID and owner[r - 1, c + par] != VOID:
-                    awake[p] = 0
-                    continue
-                step = FALL
+                    step = flow_step(owner, p, r, c, par, t, window, drop, extent, lead,
+                                     nlead)  # fmt: skip
+                    if step == STAY:
+                        awake[p] = on_surface(owner, r, c, par, t, lead, nlead)
+                        continue
+                else:
+                    step = FALL
             else:
                 step = rest_step(owner, p, r, c, par, t, now, lead, nlead, contact,
-                                 ncontact, side)  # fmt: skip
+                                 ncontact, side, extent, window, drop)  # fmt: skip
                 if step == STAY:
-                    awake[p] = 0
+                    awake[p] = on_surface(owner, r, c, par, t, lead, nlead)
                     continue
             if start:
                 start_moving(vdir, speed, p, step)
@@ -81,8 +89,8 @@ def shuffled_candidates(owner, centre, kind, vdir, speed, rng, ncells, lead, nle
 @njit(cache=True)
 def substep(owner, counters, centre, kind, vdir, speed, rng, cells, ncells, lead, nlead, trail,
             ntrail, extent, mass, contact, ncontact, side, restitution, friction, max_speed,
-            fall_mode, fall_jitter, quiet_substeps, max_substeps, stamp, active, move, awake,
-            order, flags, now):  # fmt: skip
+            fall_mode, fall_jitter, quiet_substeps, max_substeps, flow_window, flow_drop, stamp,
+            active, move, awake, order, flags, now):  # fmt: skip
     """One synchronous sub-step (the paper's update); returns ``(n_active, n_moved)``.
 
     1. The awake particles that move, or leave rest (:func:`rest_step`), are *active*.
@@ -94,7 +102,8 @@ def substep(owner, counters, centre, kind, vdir, speed, rng, cells, ncells, lead
     4. All won moves are applied, with the speed rule (:func:`after_move`).
     """
     n_active = shuffled_candidates(owner, centre, kind, vdir, speed, rng, ncells, lead, nlead,
-                                   contact, ncontact, side, awake, active, now, True)  # fmt: skip
+                                   extent, contact, ncontact, side, flow_window, flow_drop, awake,
+                                   active, now, True)  # fmt: skip
     for i in range(n_active):
         p = active[i]
         move[i] = -1
@@ -159,10 +168,10 @@ def substep(owner, counters, centre, kind, vdir, speed, rng, cells, ncells, lead
             nr, nc = neighbour(r, c, step)
             owner[r, c] = VOID
             owner[nr, nc] = p
-            for e in (NE, NW, E, W):  # wake_around's four neighbours
+            for e in range(N_DIRECTIONS):  # wake_around's six neighbours
                 er, ec = neighbour(r, c, e)
                 o = owner[er, ec]
-                if o >= 0 and (e == NE or e == NW or ncells[kind[o]] > 1):
+                if o >= 0:
                     awake[o] = 1
             centre[p, 0] = nr
             centre[p, 1] = nc
@@ -182,8 +191,9 @@ def substep(owner, counters, centre, kind, vdir, speed, rng, cells, ncells, lead
 @njit(cache=True)
 def substep_rigid(owner, counters, centre, kind, vdir, speed, rng, cells, ncells, lead, nlead,
                   trail, ntrail, extent, mass, contact, ncontact, side, restitution, friction,
-                  max_speed, fall_mode, fall_jitter, quiet_substeps, max_substeps, stamp, active,
-                  link, awake, order, flags, now, heads, tails, woken):  # fmt: skip
+                  max_speed, fall_mode, fall_jitter, quiet_substeps, max_substeps, flow_window,
+                  flow_drop, stamp, active, link, awake, order, flags, now, heads, tails,
+                  woken):  # fmt: skip
     """The ``rigid`` fall (the default; a documented departure): returns
     ``(n_active, n_moved)``.
 
@@ -206,7 +216,8 @@ def substep_rigid(owner, counters, centre, kind, vdir, speed, rng, cells, ncells
     numba's reference counting on every call.
     """
     n_cand = shuffled_candidates(owner, centre, kind, vdir, speed, rng, ncells, lead, nlead,
-                                 contact, ncontact, side, awake, active, now, False)  # fmt: skip
+                                 extent, contact, ncontact, side, flow_window, flow_drop, awake,
+                                 active, now, False)  # fmt: skip
     if n_cand == 0:
         return 0, 0
     which = 0
@@ -248,16 +259,22 @@ def substep_rigid(owner, counters, centre, kind, vdir, speed, rng, cells, ncells
                     free_sw = o_sw == VOID
                     free_se = o_se == VOID
                     if vdir[p] == REST:
-                        if not free_sw and not free_se:
-                            continue
-                        vdir[p] = FALL
-                        speed[p] = 0
+                        if not free_sw and not free_se:  # supported: the surface may flow
+                            go = flow_step(owner, p, r, c, par, t, flow_window, flow_drop,
+                                           extent, lead, nlead)  # fmt: skip
+                            if go == STAY:
+                                continue
+                            start_moving(vdir, speed, p, go)
+                        else:
+                            vdir[p] = FALL
+                            speed[p] = 0
                     drop = (r >= 2 and owner[r - 2, c] == VOID and (free_sw or o_sw == WALL)
                             and (free_se or o_se == WALL))  # fmt: skip
                 else:
                     if vdir[p] == REST:
-                        go = rest_step(owner, p, r, c, par, t, now, lead, nlead,
-                                       contact, ncontact, side)  # fmt: skip
+                        go = rest_step(owner, p, r, c, par, t, now, lead, nlead, contact,
+                                       ncontact, side, extent, flow_window,
+                                       flow_drop)  # fmt: skip
                         if go == STAY:
                             continue
                         start_moving(vdir, speed, p, go)
@@ -352,8 +369,9 @@ def substep_rigid(owner, counters, centre, kind, vdir, speed, rng, cells, ncells
         if moved:
             awake[p] = 1
             continue
-        if vdir[p] == REST:
-            awake[p] = 0  # stays: nothing under it left after it was taken
+        if vdir[p] == REST:  # stays: asleep unless on the surface (flow_step)
+            r = centre[p, 0]
+            awake[p] = on_surface(owner, r, centre[p, 1], r & 1, kind[p], lead, nlead)
             continue
         n_active += 1
         awake[p] = 1

@@ -11,14 +11,16 @@ from seg_env.engine.rng import rand_below
 
 
 @njit(cache=True)
-def pour(queue, rate, top_row, inner_width, max_substeps, lat, tab, prm, scr):
+def pour(queue, rate, top_row, inner_width, source, max_substeps, lat, tab, prm, scr):
     """Drop the particles of ``queue`` (ids, in order) from the top until all rest.
 
     Each sub-step up to ``rate`` particles are placed, in queue order, with their top cell on
     ``top_row`` or the row under it (at random: falls keep the row parity, and the lattice's
-    mirror image swaps it) at a random column (uniform over the columns where the disk fits
-    between the walls); a draw that lands on an occupied cell is lost and the particle waits
-    for the next sub-step. Returns ``(substeps, placed)``.
+    mirror image swaps it) with its centre at a random column (uniform over the columns of
+    the source ``source = (first, last)``, inner and 0-based, at which the disk fits between
+    the walls); a draw
+    that lands on an occupied cell is lost and the particle waits for the next sub-step.
+    Returns ``(substeps, placed)``.
     """
     owner, counters, centre, kind, vdir, speed, rng = lat
     cells, ncells, lead, nlead, trail, ntrail, extent, mass, contact, ncontact, side = tab
@@ -38,8 +40,8 @@ def pour(queue, rate, top_row, inner_width, max_substeps, lat, tab, prm, scr):
             start = top_row - rand_below(rng, 2)  # either row parity: the lattice's two
             r = start - extent[t, start & 1, 1]  # mirror images are poured alike
             par = r & 1
-            lo = 1 - extent[t, par, 2]
-            hi = inner_width - extent[t, par, 3]
+            lo = max(1 - extent[t, par, 2], source[0] + 1)
+            hi = max(min(inner_width - extent[t, par, 3], source[1] + 1), lo)
             c = lo + rand_below(rng, hi - lo + 1)
             ok = True
             for k in range(ncells[t]):

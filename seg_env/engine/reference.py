@@ -14,7 +14,23 @@ import math
 
 import numpy as np
 
-from seg_env.codes import DOWN2, DOWN_TURNS, FALL, N_DIRECTIONS, REST, SE, SW, VOID, WALL, E, W
+from seg_env.codes import (
+    DOWN2,
+    DOWN_TURNS,
+    FALL,
+    N_DIRECTIONS,
+    NE,
+    NW,
+    REST,
+    ROLL_CELLS,
+    SE,
+    SW,
+    VOID,
+    WALL,
+    E,
+    W,
+)
+from seg_env.engine.args import repose_window
 from seg_env.engine.rng import PyStream
 from seg_env.engine.state import LatticeState
 from seg_env.lattice import AXIAL_STEPS, disk_axial, translate
@@ -26,7 +42,7 @@ class ReferenceLattice:
     """Python objects built from a :class:`LatticeState`; :meth:`to_state` converts back."""
 
     def __init__(self, state: LatticeState, r2: tuple[int, ...], restitution: float,
-                 friction: float, max_speed: int) -> None:  # fmt: skip
+                 friction: float, max_speed: int, angle_of_repose: float) -> None:  # fmt: skip
         self.height, self.width = state.owner.shape
         self.walls = {tuple(c) for c in np.argwhere(state.owner == WALL).tolist()}
         self.r2 = r2
@@ -39,6 +55,7 @@ class ReferenceLattice:
         self.restitution = restitution
         self.friction = friction
         self.max_speed = max_speed
+        self.flow_window, self.flow_drop = repose_window(angle_of_repose)
         self.occupant: dict[tuple[int, int], int] = {}
         for p, c in enumerate(self.centre):
             if c[0] >= 0:
@@ -78,7 +95,7 @@ class ReferenceLattice:
         below = {c for d in (SW, SE) for c in self.entered(p, d) if c[0] < row}
         held = [self.x2(c) - x0 for c in below if self.blocked_by(c) != VOID]
         if any(x < 0 for x in held) and any(x > 0 for x in held):
-            return STAY
+            return self.flow_step(p)
         if self.free(p, SW) or self.free(p, SE):
             return FALL
         if len(disk_axial(self.r2[self.kind[p]])) == 1:
@@ -91,8 +108,59 @@ class ReferenceLattice:
             sides = [E, W] if (now + p) % 2 == 0 else [W, E]
         return next((d for d in sides if self.free(p, d)), STAY)
 
+    def flow_step(self, p: int) -> int:
+        """Surface flow of a supported particle: a roll E (W) with its NE (NW) step free
+        toward a side where, ``k = min(W, columns to the wall)`` columns beyond its edge, the
+        surface lies more than ``(k * d) // W`` rows below its lowest cell, of the fewest
+        cells (up to W) after which it falls (coded E or W plus ROLL_CELLS per
+        extra cell); with both sides, toward the steeper (drop / k), East on a tie when ``p``
+        is even."""
+        if self.flow_window == 0:
+            return STAY
+        cells = self.cells_at(p, self.centre[p])
+        low = min(r for r, _ in cells)
+        inner = self.width - 2
+        slope = {}
+        for d, up, edge, sign in ((E, NE, max(c for _, c in cells), 1),
+                                  (W, NW, min(c for _, c in cells), -1)):  # fmt: skip
+            k = min(self.flow_window, inner - edge if sign > 0 else edge - 1)
+            if k <= 0 or not self.free(p, up):
+                continue
+            depth = 0
+            while self.blocked_by((low - depth, edge + sign * k)) == VOID:
+                depth += 1
+            reach = self.roll_reach(p, d)
+            if depth > (k * self.flow_drop) // self.flow_window and reach > 0:
+                slope[d] = (depth, k, reach)
+        if not slope:
+            return STAY
+        if len(slope) == 2:
+            (de, ke, _), (dw, kw, _) = slope[E], slope[W]
+            d = E if de * kw > dw * ke or (de * kw == dw * ke and p % 2 == 0) else W
+        else:
+            d = next(iter(slope))
+        return d + ROLL_CELLS * (slope[d][2] - 1)
+
+    def roll_reach(self, p: int, d: int) -> int:
+        """The fewest cells (up to W) of a free roll ``d`` after which ``p``'s
+        downhill diagonal (SE after E, SW after W) holds only VOID or its own cells; 0."""
+        here = self.cells_at(p, self.centre[p])
+        at = self.centre[p]
+        for n in range(1, self.flow_window + 1):
+            nxt = self.stepped(at, d)
+            if any(self.blocked_by(c) not in (VOID, p) for c in self.cells_at(p, nxt) - here):
+                return 0
+            at, here = nxt, here | self.cells_at(p, nxt)
+            there = self.cells_at(p, at)
+            down = self.cells_at(p, self.stepped(at, SE if d == E else SW)) - there
+            if all(self.blocked_by(c) in (VOID, p) for c in down):
+                return n
+        return 0
+
     def start(self, p: int, step: int) -> None:
-        self.vdir[p], self.speed[p] = step, (0 if step == FALL else 1)
+        """Set ``p`` going: FALL at speed 0, or a roll of ``1 + step // ROLL_CELLS`` cells."""
+        self.vdir[p] = step % ROLL_CELLS
+        self.speed[p] = 0 if step == FALL else 1 + step // ROLL_CELLS
 
     def can_drop(self, p: int) -> bool:
         """Two rows straight down: new cells VOID, the cells of the SW and SE steps it passes
@@ -328,13 +396,15 @@ class ReferenceLattice:
         rate: int,
         top_row: int,
         inner_width: int,
+        source: tuple[int, int],
         max_substeps: int,
         fall: str,
         fall_jitter: float,
     ) -> tuple[int, int]:
         """Drop ``queue``'s particles from the top, ``rate`` per sub-step, until all rest: the
-        top cell on ``top_row`` or the row under it (one draw), a column where the disk fits
-        between the walls (one draw); a drop onto a taken cell waits for the next sub-step."""
+        top cell on ``top_row`` or the row under it (one draw), the centre in a column of the
+        source (inner, 0-based ``(first, last)``) where the disk fits between the walls (one
+        draw); a drop onto a taken cell waits for the next sub-step."""
         placed = n = 0
         while n < max_substeps:
             for _ in range(rate):
@@ -345,7 +415,8 @@ class ReferenceLattice:
                 reach = max(int(b) for _, b in disk_axial(self.r2[self.kind[p]]))
                 row = start - reach
                 cols = [c for _, c in self.cells_at(p, (row, 0))]
-                lo, hi = 1 - min(cols), inner_width - max(cols)
+                lo = max(1 - min(cols), source[0] + 1)
+                hi = max(min(inner_width - max(cols), source[1] + 1), lo)
                 col = lo + self.stream.rand_below(hi - lo + 1)
                 cells = self.cells_at(p, (row, col))
                 if any(self.blocked_by(c) != VOID for c in cells):

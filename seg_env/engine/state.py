@@ -204,7 +204,8 @@ def _pour(state: LatticeState, work: Workspace, scenario: Scenario, queue: np.nd
     top_row = state.owner.shape[0] - 2
     _, placed = pour(
         queue.astype(np.int32), init.pour_rate, top_row, scenario.container.width,
-        init.max_substeps, *kernel_args(state, work, work.tables, scenario.dynamics),
+        init.source_columns(scenario.container.width), init.max_substeps,
+        *kernel_args(state, work, work.tables, scenario.dynamics),
     )  # fmt: skip
     if placed < queue.shape[0]:
         raise ValueError(

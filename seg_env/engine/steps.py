@@ -22,6 +22,7 @@ from seg_env.codes import (
     NW,
     REST,
     RIGHT,
+    ROLL_CELLS,
     SE,
     SQRT3_HALF,
     SW,
@@ -114,18 +115,116 @@ def drop_free(owner, r, c, par, t, extent, lead, nlead):
     )
 
 
+@njit(cache=True, inline="always")
+def on_surface(owner, r, c, par, t, lead, nlead):
+    """1 when the particle's NE or NW step is free (on that side nothing rests on it), else
+    0. A resting particle on the surface is never put to sleep: whether it flows
+    (:func:`flow_step`) reads cells beyond its neighbours, which no vacated neighbour would
+    wake it for."""
+    if edge_vacant(owner, r, c, par, t, NE, lead, nlead) or edge_vacant(
+        owner, r, c, par, t, NW, lead, nlead
+    ):
+        return 1
+    return 0
+
+
+@njit(cache=True, inline="always")
+def surface_drop(owner, r_low, edge, k):
+    """Rows of VOID cells from ``r_low`` down in the grid column ``edge + k`` (``k`` < 0:
+    toward the West): how far below a particle's lowest row the surface lies there (the
+    floor row is a wall, so the scan ends)."""
+    col = edge + k
+    j = 0
+    while owner[r_low - j, col] == VOID:
+        j += 1
+    return j
+
+
+@njit(cache=True, inline="always")
+def roll_reach(owner, p, r, c, par, t, d, most, lead, nlead):
+    """The fewest cells, up to ``most``, that particle ``p`` can roll ``d`` (E or W)
+    along the surface so that it then falls (the downhill diagonal, SE after E or SW after W,
+    VOID or its own cells from there); 0 when no such roll is free. A roll that left it
+    supported would lower nothing, and could carry it back and forth over a ridge."""
+    sign = 1 if d == E else -1
+    down = SE if d == E else SW
+    for n in range(1, most + 1):
+        cc = c + sign * (n - 1)  # the centre before the n-th cell of the roll
+        for k in range(nlead[t, par, d]):
+            o = owner[r + lead[t, par, d, k, 0], cc + lead[t, par, d, k, 1]]
+            if o != VOID and o != p:
+                return 0
+        cc += sign
+        falls = True
+        for k in range(nlead[t, par, down]):
+            o = owner[r + lead[t, par, down, k, 0], cc + lead[t, par, down, k, 1]]
+            if o != VOID and o != p:
+                falls = False
+                break
+        if falls:
+            return n
+    return 0
+
+
+@njit(cache=True, inline="always")
+def flow_step(owner, p, r, c, par, t, window, drop, extent, lead, nlead):
+    """Surface flow of a supported particle: STAY, or a roll E or W of ``n`` cells coded as
+    the direction plus ``ROLL_CELLS * (n - 1)`` (:func:`start_moving` decodes it).
+
+    It may roll East when its NE step is free (nothing rests on it on that side),
+    ``k = min(window, columns to the wall)`` columns beyond its east edge the surface lies
+    more than ``(k * drop) // window`` rows below its lowest cell (:func:`surface_drop`),
+    steeper than the angle of repose, and a roll of at most ``window`` cells takes it to where
+    it falls (:func:`roll_reach`). West likewise. When both sides qualify it rolls
+    toward the steeper (drop / k), East on a tie when ``p`` is even. A grain it leaves behind
+    on its other side loses a support and follows: an avalanche. No draw is made, and the
+    outcome does not depend on the sub-step. ``window`` 0: no flow.
+    """
+    if window == 0:
+        return STAY
+    open_e = edge_vacant(owner, r, c, par, t, NE, lead, nlead)
+    open_w = edge_vacant(owner, r, c, par, t, NW, lead, nlead)
+    if not open_e and not open_w:
+        return STAY
+    low = r + extent[t, par, 0]
+    east_edge = c + extent[t, par, 3]
+    west_edge = c + extent[t, par, 2]
+    ke = min(window, owner.shape[1] - 2 - east_edge)
+    kw = min(window, west_edge - 1)
+    de = 0
+    ne = 0
+    if open_e and ke > 0:
+        de = surface_drop(owner, low, east_edge, ke)
+        if de > (ke * drop) // window:
+            ne = roll_reach(owner, p, r, c, par, t, E, window, lead, nlead)
+    dw = 0
+    nw = 0
+    if open_w and kw > 0:
+        dw = surface_drop(owner, low, west_edge, -kw)
+        if dw > (kw * drop) // window:
+            nw = roll_reach(owner, p, r, c, par, t, W, window, lead, nlead)
+    if ne == 0 and nw == 0:
+        return STAY
+    if nw == 0 or (ne > 0 and (de * kw > dw * ke or (de * kw == dw * ke and p % 2 == 0))):
+        return E + ROLL_CELLS * (ne - 1)
+    return W + ROLL_CELLS * (nw - 1)
+
+
 @njit(cache=True)
-def rest_step(owner, p, r, c, par, t, now, lead, nlead, contact, ncontact, side):
+def rest_step(owner, p, r, c, par, t, now, lead, nlead, contact, ncontact, side, extent,
+              window, drop):  # fmt: skip
     """What a resting particle does: STAY (supported), FALL, or a roll E or W.
 
     A particle rests when its lower contacts hold it on both sides of its centre line (by
-    particles or walls). For a multi-cell particle: the sub-steps read a single cell's two
-    lower contacts, its SW and SE neighbours, themselves (no helper handed arrays). A disk
-    held on one side only, or on none (a grain under its centre), falls if its SW or SE step
-    is free; when both are blocked it rolls one cell sideways toward its open side (a disk on
-    a grain exactly under its centre tries East first when ``now + p`` is even, West first
-    when odd, then the other side). A disk whose roll is blocked too is wedged and stays;
-    whether it stays does not depend on ``now``, so a disk is woken only by a vacated cell.
+    particles or walls), unless the surface flows (:func:`flow_step`). For a multi-cell
+    particle: the sub-steps read a single cell's two lower contacts, its SW and SE
+    neighbours, themselves (no helper handed arrays), and call :func:`flow_step` when both are
+    taken. A disk held on one side only, or on none (a grain under its centre), falls if its
+    SW or SE step is free; when both are blocked it rolls one cell sideways toward its open
+    side (a disk on a grain exactly under its centre tries East first when ``now + p`` is
+    even, West first when odd, then the other side). A disk whose roll is blocked too is
+    wedged and stays; whether it stays does not depend on ``now``, so a disk is woken only by
+    a vacated cell.
     """
     left = False
     right = False
@@ -137,7 +236,7 @@ def rest_step(owner, p, r, c, par, t, now, lead, nlead, contact, ncontact, side)
             elif s == RIGHT:
                 right = True
     if left and right:
-        return STAY
+        return flow_step(owner, p, r, c, par, t, window, drop, extent, lead, nlead)
     if edge_vacant(owner, r, c, par, t, SW, lead, nlead) or edge_vacant(
         owner, r, c, par, t, SE, lead, nlead
     ):
@@ -158,9 +257,10 @@ def rest_step(owner, p, r, c, par, t, now, lead, nlead, contact, ncontact, side)
 
 @njit(cache=True)
 def start_moving(vdir, speed, p, step):
-    """Set a resting particle going: FALL from speed 0, or a one-cell roll (speed 1)."""
-    vdir[p] = step
-    speed[p] = 0 if step == FALL else 1
+    """Set a resting particle going: FALL from speed 0, or a roll of ``n`` cells (speed ``n``,
+    the direction coded with ``ROLL_CELLS * (n - 1)`` by :func:`flow_step`)."""
+    vdir[p] = step % ROLL_CELLS
+    speed[p] = 0 if step == FALL else 1 + step // ROLL_CELLS
 
 
 @njit(cache=True)
@@ -333,19 +433,11 @@ def move_now(p, step, owner, centre, kind, vdir, speed, lead, nlead, trail, ntra
 
 @njit(cache=True)
 def wake_around(owner, ncells, kind, awake, r, c):
-    """Mark for a support check the particles a vacated cell may free: those on its NE and NW
-    neighbours (their SW or SE step, their lower contacts) and the multi-cell ones on its E
-    and W neighbours (their roll)."""
-    par = r & 1
-    o = owner[r + 1, c + par]
-    if o >= 0:
-        awake[o] = 1
-    o = owner[r + 1, c - 1 + par]
-    if o >= 0:
-        awake[o] = 1
-    o = owner[r, c + 1]
-    if o >= 0 and ncells[kind[o]] > 1:
-        awake[o] = 1
-    o = owner[r, c - 1]
-    if o >= 0 and ncells[kind[o]] > 1:
-        awake[o] = 1
+    """Mark for a rest check the particles on the six neighbours of a vacated cell: those
+    above it (NE, NW: their SW or SE step, their lower contacts), beside it (E, W: a roll) and
+    below it (SE, SW: now on the surface, they may flow)."""
+    for e in range(N_DIRECTIONS):
+        er, ec = neighbour(r, c, e)
+        o = owner[er, ec]
+        if o >= 0:
+            awake[o] = 1

@@ -102,7 +102,7 @@ def build_parser() -> argparse.ArgumentParser:
     sim.set_defaults(run=_simulate)
     rep = sub.add_parser("reproduce", help="the paper's figures beside the model's results")
     rep.add_argument("figure", nargs="?", default="all",
-                     choices=["fig11", "fig12", "fig14", "fig15", "fig16", "controls",
+                     choices=["fig11", "fig12", "fig14", "fig15", "fig16", "flow", "controls",
                               "calibration", "all"])  # fmt: skip
     rep.add_argument("--seeds", type=int, default=8,
                      help="seeds per scenario: the first N of the seed set")  # fmt: skip

@@ -21,7 +21,7 @@ REST = 6  # at rest
 FALL = 7  # falling straight down (see the rigid and synchronous falls)
 DIRECTION_NAMES = ("E", "NE", "NW", "W", "SW", "SE", "REST", "FALL")
 # A rest decision that starts a surface-flow roll of ``n`` cells returns E or W plus
-# ``ROLL_CELLS * (n - 1)`` (the particle then moves with speed ``n``); never stored.
+# ``ROLL_CELLS * n`` (the particle then moves with speed ``n``); never stored.
 ROLL_CELLS = 8
 # Move index of the shape tables beyond the six directions: two rows straight down, the only
 # vertical lattice vector of a fall (axial (1, -2)). Never a velocity state.

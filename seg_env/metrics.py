@@ -261,7 +261,10 @@ def _flank_angle(x: np.ndarray, z: np.ndarray, lo: float, hi: float) -> float:
 
 
 def flank_angles_of_surface(
-    surface: Sequence[float] | np.ndarray, low: float = 0.2, high: float = 0.8
+    surface: Sequence[float] | np.ndarray,
+    low: float = 0.2,
+    high: float = 0.8,
+    fit: Sequence[bool] | np.ndarray | None = None,
 ) -> tuple[float, float]:
     """Angles, in degrees from horizontal, of the left and the right flank of a surface.
 
@@ -286,6 +289,10 @@ def flank_angles_of_surface(
     - *Angle*: ``atan`` of the slope of the least-squares line ``y = a + b x`` through the band's
       points, in degrees. The right flank's sign is flipped, so both angles are positive for a
       heap (each flank rising toward the peak) and negative for a flank that falls toward it.
+
+    ``fit`` (one bool per column, optional) limits the band to the columns it marks, for
+    instance those topped by small grains, so that a risen intruder's bump is not fitted; the
+    peak and the flanks' ends are found on the whole surface.
 
     A flank with fewer than 2 points in its band is NaN: a flat bed (``P == 0``) gives
     ``(nan, nan)``, and a peak against a wall gives NaN on the wall's side.
@@ -313,20 +320,30 @@ def flank_angles_of_surface(
     lo = lo_f * peak - 1e-9 * peak
     hi = hi_f * peak + 1e-9 * peak
     cols = np.arange(z.size)
+    keep = np.ones(z.size, bool) if fit is None else np.asarray(fit, bool)
+    if keep.shape != z.shape:
+        raise ValueError(f"fit: got shape {keep.shape}, expected {z.shape} (one per column)")
+    zf = np.where(keep, z, np.nan)  # NaN never lies in a band
     left_side = z[: first + 1]
     start = int(np.flatnonzero(left_side == left_side.min())[-1])
     right_side = z[last:]
     stop = last + int(np.flatnonzero(right_side == right_side.min())[0])
-    left = _flank_angle(cols[start : first + 1], z[start : first + 1], lo, hi)
-    right = -_flank_angle(cols[last : stop + 1], z[last : stop + 1], lo, hi)
+    left = _flank_angle(cols[start : first + 1], zf[start : first + 1], lo, hi)
+    right = -_flank_angle(cols[last : stop + 1], zf[last : stop + 1], lo, hi)
     return left, right
 
 
 def flank_angles(
-    snapshot: Mapping[str, Any], low: float = 0.2, high: float = 0.8
+    snapshot: Mapping[str, Any], low: float = 0.2, high: float = 0.8, small_topped: bool = False
 ) -> tuple[float, float]:
     """Angles, in degrees from horizontal, of the left and the right flank of the bed's free
     surface: :func:`flank_angles_of_surface` of :func:`surface_height` (empty columns count as
     height 0). Positive for a heap; NaN for a flank with fewer than 2 points between ``low``
-    and ``high`` of the peak's height above the lowest surface (a flat bed gives two NaN)."""
-    return flank_angles_of_surface(surface_height(snapshot), low, high)
+    and ``high`` of the peak's height above the lowest surface (a flat bed gives two NaN).
+    ``small_topped``: fit only the columns whose top cell is a small grain's."""
+    fit = None
+    if small_topped:
+        owner = surface_owner(snapshot)
+        species = np.asarray(snapshot["particle_species"])
+        fit = (owner >= 0) & (species[np.maximum(owner, 0)] == SMALL)
+    return flank_angles_of_surface(surface_height(snapshot), low, high, fit)

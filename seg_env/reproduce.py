@@ -1,5 +1,5 @@
 """`seg-env reproduce`: the paper's Figs 11, 12, 14, 15 and 16 beside the model's results,
-and the uniform-lift control.
+the surface flow (:mod:`seg_env.repose`) and the uniform-lift control.
 
 Every number in the written document comes from the runs made here, over fixed seed sets
 (:mod:`seg_env.seeds`): the figures and the control on the test seeds (by default; the first N
@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from seg_env import metrics, render
+from seg_env import metrics, render, repose
 from seg_env.codes import SPECIES_VOID
 from seg_env.controls import (
     CONTROL_AMPLITUDES,
@@ -35,7 +35,7 @@ from seg_env.seeds import CALIBRATION_SEEDS, first_test_seeds
 
 SEED_SETS = ("test", "calibration")
 
-FIGURES = ("fig11", "fig12", "fig14", "fig15", "fig16", "controls", "calibration")
+FIGURES = ("fig11", "fig12", "fig14", "fig15", "fig16", "flow", "controls", "calibration")
 #: The default dynamics of the fall (docs/model.md): every run here uses them unless it says.
 CALIBRATED = {"fall": Dynamics.fall, "fall_jitter": Dynamics.fall_jitter}
 #: The paper's uniform lift (Fig 12): an even amplitude, so a true translation on this lattice.
@@ -497,6 +497,8 @@ def reproduce(
                   "(`sooner`).", ""]  # fmt: skip
     if "fig16" in figures:
         parts.append(fig16(chosen, cycles, images))
+    if "flow" in figures:
+        parts.append(repose.report(seeds, images))
     if "controls" in figures:
         parts.append(controls(CONTROL_CYCLES))
     if "calibration" in figures:

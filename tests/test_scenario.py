@@ -13,13 +13,14 @@ PAPER = [
     "fig14_medium",
     "fig15_large",
     "mixing_medium",
+    "pile_cone",
     "pile_large",
     "pile_medium",
     "pile_small",
 ]
 
 
-def test_bundled_scenarios_are_the_papers_and_the_mixing_task():
+def test_bundled_scenarios_are_the_papers_the_mixing_task_and_the_poured_cone():
     assert available_scenarios() == sorted(PAPER)
 
 
@@ -146,3 +147,22 @@ def test_dataclasses_replace_cannot_bypass_the_checks(make, field):
         built = make(sc)
         if isinstance(built, Container):  # a container is checked again inside a scenario
             dataclasses.replace(sc, container=built)
+
+
+@pytest.mark.parametrize("bad", [-1.0, 60.5, float("nan"), "24", None, True])
+def test_a_bad_angle_of_repose_is_a_value_error_that_names_it(bad):
+    data = {"name": "x", "container": {"width": 10, "height": 10},
+            "particles": [{"species": "small", "count": 5}],
+            "dynamics": {"angle_of_repose": bad}}  # fmt: skip
+    with pytest.raises(ValueError, match="dynamics.angle_of_repose"):
+        load_scenario(data)
+
+
+def test_the_pour_source_is_centred_and_checked():
+    from seg_env.scenario import InitialState
+
+    assert InitialState(pour_width=1).source_columns(120) == (59, 59)
+    assert InitialState(pour_width=4).source_columns(11) == (3, 6)
+    assert InitialState().source_columns(7) == (0, 6)
+    with pytest.raises(ValueError, match="initial.pour_width"):
+        InitialState(pour_width=-1)

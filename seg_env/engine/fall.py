@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from numba import njit
 
-from seg_env.codes import DOWN2, FALL, N_DIRECTIONS, REST, SE, SW, VOID, WALL
+from seg_env.codes import DOWN2, FALL, N_DIRECTIONS, REST, ROLL_CELLS, SE, SW, VOID, WALL
 from seg_env.engine.rng import rand_below, rand_unit
 from seg_env.engine.steps import (
     STAY,
@@ -24,11 +24,12 @@ from seg_env.engine.steps import (
     drop_free,
     edge_unclaimed,
     edge_vacant,
+    flow_open,
     flow_step,
     move_now,
     neighbour,
-    on_surface,
     rest_step,
+    single_flow_gate,
     start_moving,
     wake_around,
 )
@@ -61,10 +62,13 @@ def shuffled_candidates(owner, centre, kind, vdir, speed, rng, ncells, lead, nle
             t = kind[p]
             if ncells[t] == 1:  # single cell: its SW and SE neighbours, read here (no helper)
                 if owner[r - 1, c - 1 + par] != VOID and owner[r - 1, c + par] != VOID:
+                    gate = single_flow_gate(owner, r, c, par, window)
+                    if gate < 2:
+                        awake[p] = gate  # asleep unless a side is open to flow
+                        continue
                     step = flow_step(owner, p, r, c, par, t, window, drop, extent, lead,
                                      nlead)  # fmt: skip
                     if step == STAY:
-                        awake[p] = on_surface(owner, r, c, par, t, lead, nlead)
                         continue
                 else:
                     step = FALL
@@ -72,9 +76,9 @@ def shuffled_candidates(owner, centre, kind, vdir, speed, rng, ncells, lead, nle
                 step = rest_step(owner, p, r, c, par, t, now, lead, nlead, contact,
                                  ncontact, side, extent, window, drop)  # fmt: skip
                 if step == STAY:
-                    awake[p] = on_surface(owner, r, c, par, t, lead, nlead)
+                    awake[p] = flow_open(owner, r, c, par, t, lead, nlead)
                     continue
-            if start:
+            if start or step >= ROLL_CELLS:  # a flow roll starts here in either fall
                 start_moving(vdir, speed, p, step)
         active[n] = p
         n += 1
@@ -259,22 +263,16 @@ def substep_rigid(owner, counters, centre, kind, vdir, speed, rng, cells, ncells
                     free_sw = o_sw == VOID
                     free_se = o_se == VOID
                     if vdir[p] == REST:
-                        if not free_sw and not free_se:  # supported: the surface may flow
-                            go = flow_step(owner, p, r, c, par, t, flow_window, flow_drop,
-                                           extent, lead, nlead)  # fmt: skip
-                            if go == STAY:
-                                continue
-                            start_moving(vdir, speed, p, go)
-                        else:
-                            vdir[p] = FALL
-                            speed[p] = 0
+                        if not free_sw and not free_se:  # held (flows start at gathering)
+                            continue
+                        vdir[p] = FALL
+                        speed[p] = 0
                     drop = (r >= 2 and owner[r - 2, c] == VOID and (free_sw or o_sw == WALL)
                             and (free_se or o_se == WALL))  # fmt: skip
                 else:
                     if vdir[p] == REST:
                         go = rest_step(owner, p, r, c, par, t, now, lead, nlead, contact,
-                                       ncontact, side, extent, flow_window,
-                                       flow_drop)  # fmt: skip
+                                       ncontact, side, extent, 0, 0)  # fmt: skip
                         if go == STAY:
                             continue
                         start_moving(vdir, speed, p, go)
@@ -369,9 +367,16 @@ def substep_rigid(owner, counters, centre, kind, vdir, speed, rng, cells, ncells
         if moved:
             awake[p] = 1
             continue
-        if vdir[p] == REST:  # stays: asleep unless on the surface (flow_step)
+        if vdir[p] == REST:  # stays: asleep unless a side is open to flow (flow_open)
             r = centre[p, 0]
-            awake[p] = on_surface(owner, r, centre[p, 1], r & 1, kind[p], lead, nlead)
+            c = centre[p, 1]
+            par = r & 1
+            if ncells[kind[p]] == 1:  # read here: a helper handed arrays pays reference counting
+                up = (owner[r + 1, c + par] == VOID and owner[r, c + 1] == VOID) or (
+                    owner[r + 1, c - 1 + par] == VOID and owner[r, c - 1] == VOID)  # fmt: skip
+                awake[p] = 1 if up else 0
+            else:
+                awake[p] = flow_open(owner, r, c, par, kind[p], lead, nlead)
             continue
         n_active += 1
         awake[p] = 1

@@ -87,15 +87,15 @@ class ReferenceLattice:
         """Twice the physical x of a cell."""
         return 2 * cell[1] + (cell[0] & 1)
 
-    def rest_step(self, p: int, now: int) -> int:
-        """STAY, FALL or a roll E / W: held on both sides of the centre line by the cells
-        below the centre row that an SW or SE step enters."""
+    def rest_step(self, p: int, now: int, flow: bool = True) -> int:
+        """STAY, FALL, a roll E / W, or (``flow``) a surface-flow roll: held on both sides of
+        the centre line by the cells below the centre row that an SW or SE step enters."""
         row = self.centre[p][0]
         x0 = self.x2(self.centre[p])
         below = {c for d in (SW, SE) for c in self.entered(p, d) if c[0] < row}
         held = [self.x2(c) - x0 for c in below if self.blocked_by(c) != VOID]
         if any(x < 0 for x in held) and any(x > 0 for x in held):
-            return self.flow_step(p)
+            return self.flow_step(p) if flow else STAY
         if self.free(p, SW) or self.free(p, SE):
             return FALL
         if len(disk_axial(self.r2[self.kind[p]])) == 1:
@@ -112,8 +112,8 @@ class ReferenceLattice:
         """Surface flow of a supported particle: a roll E (W) with its NE (NW) step free
         toward a side where, ``k = min(W, columns to the wall)`` columns beyond its edge, the
         surface lies more than ``(k * d) // W`` rows below its lowest cell, of the fewest
-        cells (up to W) after which it falls (coded E or W plus ROLL_CELLS per
-        extra cell); with both sides, toward the steeper (drop / k), East on a tie when ``p``
+        cells (up to W) after which it falls (coded E or W plus ROLL_CELLS per cell); with
+        both sides, toward the steeper (drop / k), East on a tie when ``p``
         is even."""
         if self.flow_window == 0:
             return STAY
@@ -126,8 +126,15 @@ class ReferenceLattice:
             k = min(self.flow_window, inner - edge if sign > 0 else edge - 1)
             if k <= 0 or not self.free(p, up):
                 continue
+            par = self.centre[p][0] & 1
             depth = 0
-            while self.blocked_by((low - depth, edge + sign * k)) == VOID:
+            while True:  # other-parity rows: the cell half a width nearer the particle
+                row = low - depth
+                col = edge + sign * k
+                if (row & 1) != par and ((sign > 0 and par == 0) or (sign < 0 and par == 1)):
+                    col -= sign
+                if self.blocked_by((row, col)) != VOID:
+                    break
                 depth += 1
             reach = self.roll_reach(p, d)
             if depth > (k * self.flow_drop) // self.flow_window and reach > 0:
@@ -139,7 +146,7 @@ class ReferenceLattice:
             d = E if de * kw > dw * ke or (de * kw == dw * ke and p % 2 == 0) else W
         else:
             d = next(iter(slope))
-        return d + ROLL_CELLS * (slope[d][2] - 1)
+        return d + ROLL_CELLS * slope[d][2]
 
     def roll_reach(self, p: int, d: int) -> int:
         """The fewest cells (up to W) of a free roll ``d`` after which ``p``'s
@@ -158,9 +165,10 @@ class ReferenceLattice:
         return 0
 
     def start(self, p: int, step: int) -> None:
-        """Set ``p`` going: FALL at speed 0, or a roll of ``1 + step // ROLL_CELLS`` cells."""
+        """Set ``p`` going: FALL at speed 0, a roll of one cell, or a flow roll of
+        ``step // ROLL_CELLS`` cells."""
         self.vdir[p] = step % ROLL_CELLS
-        self.speed[p] = 0 if step == FALL else 1 + step // ROLL_CELLS
+        self.speed[p] = 0 if step == FALL else max(1, step // ROLL_CELLS)
 
     def can_drop(self, p: int) -> bool:
         """Two rows straight down: new cells VOID, the cells of the SW and SE steps it passes
@@ -284,8 +292,17 @@ class ReferenceLattice:
         row, order of queueing); a move queues the particles beside the cells it left."""
         self.counters[1] += 1
         now = self.counters[1]
-        candidates = [p for p in range(len(self.centre)) if self.centre[p][0] >= 0 and (
-            self.vdir[p] != REST or self.rest_step(p, now) != STAY)]  # fmt: skip
+        candidates = []
+        for p in range(len(self.centre)):
+            if self.centre[p][0] < 0:
+                continue
+            if self.vdir[p] == REST:
+                step = self.rest_step(p, now)
+                if step == STAY:
+                    continue
+                if step >= ROLL_CELLS:  # a flow roll starts at gathering
+                    self.start(p, step)
+            candidates.append(p)
         if not candidates:
             self.counters[2] += 1
             return 0, 0
@@ -310,7 +327,7 @@ class ReferenceLattice:
             if p not in visited:
                 visited.append(p)
             if self.vdir[p] == REST:
-                go = self.rest_step(p, now)
+                go = self.rest_step(p, now, flow=False)  # flows start only at gathering
                 if go == STAY:
                     continue
                 self.start(p, go)

@@ -116,28 +116,61 @@ def drop_free(owner, r, c, par, t, extent, lead, nlead):
 
 
 @njit(cache=True, inline="always")
-def on_surface(owner, r, c, par, t, lead, nlead):
-    """1 when the particle's NE or NW step is free (on that side nothing rests on it), else
-    0. A resting particle on the surface is never put to sleep: whether it flows
-    (:func:`flow_step`) reads cells beyond its neighbours, which no vacated neighbour would
-    wake it for."""
-    if edge_vacant(owner, r, c, par, t, NE, lead, nlead) or edge_vacant(
-        owner, r, c, par, t, NW, lead, nlead
+def flow_open(owner, r, c, par, t, lead, nlead):
+    """1 when the particle could start a surface-flow roll to some side (:func:`flow_step`):
+    its NE and E steps free, or its NW and W steps; else 0. A resting particle open to flow is
+    never put to sleep, because whether it flows reads cells beyond its neighbours, which no
+    vacated neighbour would wake it for; one that is not open sleeps until a neighbour moves."""
+    if edge_vacant(owner, r, c, par, t, NE, lead, nlead) and edge_vacant(
+        owner, r, c, par, t, E, lead, nlead
+    ):
+        return 1
+    if edge_vacant(owner, r, c, par, t, NW, lead, nlead) and edge_vacant(
+        owner, r, c, par, t, W, lead, nlead
     ):
         return 1
     return 0
 
 
 @njit(cache=True, inline="always")
-def surface_drop(owner, r_low, edge, k):
-    """Rows of VOID cells from ``r_low`` down in the grid column ``edge + k`` (``k`` < 0:
-    toward the West): how far below a particle's lowest row the surface lies there (the
-    floor row is a wall, so the scan ends)."""
-    col = edge + k
+def single_flow_gate(owner, r, c, par, window):
+    """For a held single-cell grain, before :func:`flow_step`: 0 when no side is open to flow
+    (its upper and side neighbours on that side taken: it may sleep, :func:`flow_open`); 1
+    when a side is open but the window's end on its own row is taken there (it cannot be
+    steep now, but stays awake); 2 when :func:`flow_step` must decide."""
+    gate = 0
+    if owner[r + 1, c + par] == VOID and owner[r, c + 1] == VOID:
+        gate = 1
+        k = min(window, owner.shape[1] - 2 - c)
+        if k > 0 and owner[r, c + k] == VOID:
+            return 2
+    if owner[r + 1, c - 1 + par] == VOID and owner[r, c - 1] == VOID:
+        gate = 1
+        k = min(window, c - 1)
+        if k > 0 and owner[r, c - k] == VOID:
+            return 2
+    return gate
+
+
+@njit(cache=True, inline="always")
+def surface_drop(owner, r_low, par, edge, k):
+    """Rows of VOID cells from ``r_low`` down at ``k`` cell widths beyond a particle's edge
+    column ``edge`` (``k`` < 0: toward the West), where its centre row has parity ``par``: how
+    far below its lowest row the surface lies there. Rows of the other parity sit half a cell
+    over; their cell half a width nearer the particle is read, on either side alike (so the
+    rule has no handedness). The floor row is a wall, so the scan ends."""
     j = 0
-    while owner[r_low - j, col] == VOID:
+    while True:
+        row = r_low - j
+        col = edge + k
+        if (row & 1) != par:
+            if k > 0 and par == 0:
+                col -= 1
+            elif k < 0 and par == 1:
+                col += 1
+        if owner[row, col] != VOID:
+            return j
         j += 1
-    return j
 
 
 @njit(cache=True, inline="always")
@@ -166,10 +199,11 @@ def roll_reach(owner, p, r, c, par, t, d, most, lead, nlead):
     return 0
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def flow_step(owner, p, r, c, par, t, window, drop, extent, lead, nlead):
     """Surface flow of a supported particle: STAY, or a roll E or W of ``n`` cells coded as
-    the direction plus ``ROLL_CELLS * (n - 1)`` (:func:`start_moving` decodes it).
+    the direction plus ``ROLL_CELLS * n`` (:func:`start_moving` decodes it). The falls
+    decide it only when they gather their candidates at the start of a sub-step.
 
     It may roll East when its NE step is free (nothing rests on it on that side),
     ``k = min(window, columns to the wall)`` columns beyond its east edge the surface lies
@@ -194,20 +228,20 @@ def flow_step(owner, p, r, c, par, t, window, drop, extent, lead, nlead):
     de = 0
     ne = 0
     if open_e and ke > 0:
-        de = surface_drop(owner, low, east_edge, ke)
+        de = surface_drop(owner, low, par, east_edge, ke)
         if de > (ke * drop) // window:
             ne = roll_reach(owner, p, r, c, par, t, E, window, lead, nlead)
     dw = 0
     nw = 0
     if open_w and kw > 0:
-        dw = surface_drop(owner, low, west_edge, -kw)
+        dw = surface_drop(owner, low, par, west_edge, -kw)
         if dw > (kw * drop) // window:
             nw = roll_reach(owner, p, r, c, par, t, W, window, lead, nlead)
     if ne == 0 and nw == 0:
         return STAY
     if nw == 0 or (ne > 0 and (de * kw > dw * ke or (de * kw == dw * ke and p % 2 == 0))):
-        return E + ROLL_CELLS * (ne - 1)
-    return W + ROLL_CELLS * (nw - 1)
+        return E + ROLL_CELLS * ne
+    return W + ROLL_CELLS * nw
 
 
 @njit(cache=True)
@@ -216,7 +250,8 @@ def rest_step(owner, p, r, c, par, t, now, lead, nlead, contact, ncontact, side,
     """What a resting particle does: STAY (supported), FALL, or a roll E or W.
 
     A particle rests when its lower contacts hold it on both sides of its centre line (by
-    particles or walls), unless the surface flows (:func:`flow_step`). For a multi-cell
+    particles or walls), unless the surface flows (:func:`flow_step`; ``window`` 0: not
+    asked). For a multi-cell
     particle: the sub-steps read a single cell's two lower contacts, its SW and SE
     neighbours, themselves (no helper handed arrays), and call :func:`flow_step` when both are
     taken. A disk held on one side only, or on none (a grain under its centre), falls if its
@@ -257,10 +292,16 @@ def rest_step(owner, p, r, c, par, t, now, lead, nlead, contact, ncontact, side,
 
 @njit(cache=True)
 def start_moving(vdir, speed, p, step):
-    """Set a resting particle going: FALL from speed 0, or a roll of ``n`` cells (speed ``n``,
-    the direction coded with ``ROLL_CELLS * (n - 1)`` by :func:`flow_step`)."""
+    """Set a resting particle going: FALL from speed 0, a one-cell roll (speed 1), or a
+    surface-flow roll of ``n`` cells (speed ``n``, coded ``d + ROLL_CELLS * n`` by
+    :func:`flow_step`)."""
     vdir[p] = step % ROLL_CELLS
-    speed[p] = 0 if step == FALL else 1 + step // ROLL_CELLS
+    if step == FALL:
+        speed[p] = 0
+    elif step >= ROLL_CELLS:
+        speed[p] = step // ROLL_CELLS
+    else:
+        speed[p] = 1
 
 
 @njit(cache=True)

@@ -124,6 +124,8 @@ class VibratoryBedEnv(TaskAttributes, gym.Env):
 
     ## Version History
 
+    - v1, engine rules part 2: surface flow (a held grain or disk on a slope steeper than
+      `dynamics.angle_of_repose`, 24 degrees, rolls down it; docs/model.md, Surface flow).
     - v1: the task written once (`seg_env.task`, `TaskParams`); separation's reward is a cost
       per cycle until T_all plus energy, with potential-based shaping (v0 paid for the mean
       intruder height, so a policy that never finished could outscore a fast one); the reward

@@ -150,7 +150,12 @@ def report(seeds: int, images: Path) -> str:
                 g200 = float(np.median([r.growth[1] for r in runs]))
                 lines.append(f"| `{name}` | {shape} | {angle:g}° | {g100:+.1f} | {g200:+.1f} | "
                              f"{steepest(runs, 0):.1f}° | {steepest(runs, 1):.1f}° |")  # fmt: skip
-    lines += ["", "After 200 cycles, seed " + str(chosen[0]) + ", θ_r = "
-              f"{DEFAULT_ANGLE:g}° (" + ", ".join(pictures) + "):", "",
-              " ".join(f"![{p}](images/{p})" for p in pictures), ""]
+    lines += [
+        "",
+        "After 200 cycles, seed " + str(chosen[0]) + ", θ_r = "
+        f"{DEFAULT_ANGLE:g}° (" + ", ".join(pictures) + "):",
+        "",
+        " ".join(f"![{p}](images/{p})" for p in pictures),
+        "",
+    ]
     return "\n".join(lines)

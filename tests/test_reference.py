@@ -193,3 +193,34 @@ def test_the_pour_matches_the_reference(fall):
     theirs = ref.to_state()
     for key in STATE_FIELDS:
         assert np.array_equal(getattr(state, key), getattr(theirs, key)), key
+
+
+@pytest.mark.parametrize("fall", ["rigid", "synchronous"])
+@pytest.mark.parametrize("angle", [24.0, 12.0])
+def test_surface_flow_matches_the_reference(fall, angle):
+    """A cone poured at the lattice's own 60 degrees (flow off), with a medium disk dropped on
+    it, slumps under the flow rule: kernels and reference agree at every sub-step, and the
+    grains do roll."""
+    data = {
+        "name": "steep_cone",
+        "container": {"width": 40, "height": 30, "headroom": 4,
+                      "profile": {"shape": "uniform", "amplitude": 0}},
+        "particles": [{"species": "small", "count": 260}, {"species": "medium", "count": 1}],
+        "initial": {"method": "pour", "pour_rate": 1, "pour_width": 1},
+        "dynamics": {"fall": fall, "angle_of_repose": 60.0},
+    }  # fmt: skip
+    sim = Simulation(load_scenario(data), seed=1007)
+    data["dynamics"]["angle_of_repose"] = angle
+    flowing = Simulation(load_scenario(data), seed=1007)  # its own workspace and angle
+    flowing.set_state(sim.get_state())
+    ref = reference_of(flowing)
+    start = flowing.state.centre.copy()
+    for k in range(2000):
+        active, _ = ref.substep_rigid(0.0) if fall == "rigid" else ref.substep()
+        at_rest = settle(flowing.state, flowing._work, flowing.scenario.dynamics, 1, 1)[2]
+        assert_same(flowing, ref, f"after sub-step {k}")
+        if at_rest:
+            break
+    assert at_rest
+    moved = np.any(flowing.state.centre != start, axis=1)
+    assert moved.sum() >= 20, f"grains must flow: {moved.sum()} moved"

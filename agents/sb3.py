@@ -18,8 +18,10 @@ class SB3VecEnv(VecEnvBase):
     episode's first, the last one is ``infos[i]["terminal_observation"]``, and
     ``infos[i]["TimeLimit.truncated"]`` (on every step) tells a time limit from a real end, as
     SB3's ``DummyVecEnv`` does. Rewards are float32, ``dones = terminated | truncated``.
-    ``get_attr``/``set_attr`` read and write the vector env's attributes (its envs share
-    them); ``env_method`` calls a vector env method with each index as its first argument.
+    ``get_attr``/``set_attr`` read and write the vector env's attributes, which its envs share
+    (``observation_space`` and ``action_space`` are one env's; ``set_attr`` sets it for all);
+    ``env_method`` calls a vector env method that takes the env's index as its first argument
+    (``get_state``, ``set_state``, ``reset_one``).
     """
 
     def __init__(self, venv: VibratoryBedVectorEnv) -> None:
@@ -55,7 +57,10 @@ class SB3VecEnv(VecEnvBase):
         self.venv.close()
 
     def get_attr(self, attr_name: str, indices: Any = None) -> list[Any]:
-        return [getattr(self.venv, attr_name) for _ in self._get_indices(indices)]
+        single = {"observation_space": "single_observation_space",
+                  "action_space": "single_action_space"}  # fmt: skip
+        value = getattr(self.venv, single.get(attr_name, attr_name))
+        return [value for _ in self._get_indices(indices)]
 
     def set_attr(self, attr_name: str, value: Any, indices: Any = None) -> None:
         setattr(self.venv, attr_name, value)

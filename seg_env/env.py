@@ -120,7 +120,8 @@ class VibratoryBedEnv(TaskAttributes, gym.Env):
     (16), and the task parameters (`None` keeps the task's default): `n_zones` (5),
     `max_lift` (5 rows, at most the headroom), `min_mean_lift` (rows; 1 mixing, 0
     separation), `energy_cost`, `time_cost`, `segregation_weight`, `progress_weight`,
-    `horizon` (200, cycles of the cycle feature), `n_bands` (3).
+    `horizon` (200: the scale of the cycle feature; the time limit is `gym.make`'s
+    `max_episode_steps`, registered as 200), `n_bands` (3).
 
     ## Version History
 

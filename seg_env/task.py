@@ -3,7 +3,7 @@ terms, info and episode end as functions of batched bed measures (leading lattic
 
 The single env (:mod:`seg_env.env`) is a batch of one and the native vector env
 (:mod:`seg_env.vector`) a batch of N; both call these functions through
-:class:`seg_env.batch.EnvBatch`, so a lattice gives the same numbers in either.
+:class:`seg_env.beds.BedBatch`, so a lattice gives the same numbers in either.
 
 Rewards (per cycle; ``E`` is the cycle's mass-weighted mean lift over ``max_lift``, in [0, 1]):
 
@@ -69,7 +69,7 @@ class TaskParams:
 
     name: str
     scenario: str
-    horizon: int = 200  # cycles: the time limit, and the scale of the cycle feature
+    horizon: int = 200  # cycles: the registered time limit, and the scale of the cycle feature
     n_zones: int = 5  # action zones across the width
     n_bands: int = 3  # depth bands per zone in the features
     max_lift: int = 5  # rows
@@ -399,10 +399,12 @@ def describe_reward(params: TaskParams) -> str:
     """The task's reward per cycle in one line (for reports)."""
     if params.name == "mixing":
         return (f"-{params.segregation_weight:g} |S| - {params.energy_cost:g} E per cycle; "
-                f"truncated at {params.horizon} cycles")  # fmt: skip
+                f"truncated at {TASKS[params.name].horizon} cycles (the registered time "
+                "limit)")  # fmt: skip
     return (f"-{params.time_cost:g} - {params.energy_cost:g} E + {params.progress_weight:g} "
             "(Phi' - Phi) per cycle until every intruder is at the surface (T_all); "
-            f"truncated at {params.horizon} cycles")  # fmt: skip
+            f"truncated at {TASKS[params.name].horizon} cycles (the registered time "
+            "limit)")  # fmt: skip
 
 
 def terminated(params: TaskParams, summary: np.ndarray, n_intruders: int) -> np.ndarray:

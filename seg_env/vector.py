@@ -178,7 +178,8 @@ class VibratoryBedVectorEnv(TaskAttributes, VectorEnv):
     # ------------------------------------------------------------------ state
 
     def get_state(self, i: int) -> dict[str, Any]:
-        """Env ``i``'s saved state, the form of the single env's ``get_state()``."""
+        """Env ``i``'s saved state, the form of the single env's ``get_state()`` (before its
+        first reset: the unmeasured template bed and a fresh ``np_random``)."""
         rng = self._np_randoms[i]
         pending = self._pending[i]
         if isinstance(pending, dict):
@@ -217,7 +218,7 @@ class VibratoryBedVectorEnv(TaskAttributes, VectorEnv):
             )
         if keep_stream:
             stream = None
-            self._pending[rows] = [state["np_random"]] * rows.size
+            self._pending[rows] = [copy.deepcopy(state["np_random"])] * rows.size
         else:
             stream = fork_streams(int(state["engine"]["rng"][0]), rows)
             self._pending[rows] = stream.astype(object)

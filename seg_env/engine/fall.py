@@ -42,8 +42,9 @@ def shuffled_candidates(owner, centre, kind, vdir, speed, rng, ncells, lead, nle
                         contact, ncontact, side, window, drop, awake, active, now,
                         start):  # fmt: skip
     """Gather into ``active`` the awake particles (in id order) that move or would leave rest
-    (:func:`rest_step`, :func:`flow_step`), clear the flag of the resting ones that stay,
-    shuffle; returns how many. ``start``: set a leaving particle going here (the synchronous
+    (:func:`rest_step`, :func:`flow_step`); a resting one that stays keeps its awake flag only
+    when a side is open to flow (:func:`flow_open`, :func:`single_flow_gate`); shuffle;
+    returns how many. ``start``: set a leaving particle going here (the synchronous
     update)."""
     n_awake = 0
     for p in range(centre.shape[0]):  # branch-free gather of the awake ids, in id order

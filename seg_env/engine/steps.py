@@ -158,7 +158,8 @@ def surface_drop(owner, r_low, par, edge, k):
     column ``edge`` (``k`` < 0: toward the West), where its centre row has parity ``par``: how
     far below its lowest row the surface lies there. Rows of the other parity sit half a cell
     over; their cell half a width nearer the particle is read, on either side alike (so the
-    rule has no handedness). The floor row is a wall, so the scan ends."""
+    rule has no handedness for single grains; for disks see docs/model.md, Surface flow). The
+    floor row is a wall, so the scan ends."""
     j = 0
     while True:
         row = r_low - j

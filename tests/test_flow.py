@@ -91,3 +91,48 @@ def test_a_grain_on_a_steep_slope_rolls_down_it():
     assert metrics.surface_height(stands).max() > metrics.surface_height(slumps).max()
     left, right = metrics.flank_angles(slumps)
     assert right < DEFAULT_ANGLE + 3.0
+
+
+def one_sided_decisions(kind: int) -> tuple[int, int]:
+    """On mirror-symmetric plateaus (every row's cells within a doubled-x half-width of the
+    particle's centre, and the floor rows full), how often the window reads a different drop
+    East and West of a particle of table index ``kind``; and how many beds were tried."""
+    from seg_env.codes import VOID, WALL
+    from seg_env.engine.steps import surface_drop
+    from seg_env.engine.templates import shape_tables
+
+    tables = shape_tables((0, 7, 13))
+    height, width = 40, 81
+    found = tried = 0
+    for angle in (12.0, 24.0, 36.0):
+        window, _ = repose_window(angle)
+        for par in (0, 1):
+            r0, c0 = 20 + par, 40
+            ext = tables.extent[kind, par]
+            low = r0 + ext[0]
+            x0 = 2 * c0 + par
+            for half in range(4, 30):
+                for floor in (2, low - 3, low - 5):
+                    owner = np.full((height, width), VOID, np.int32)
+                    owner[0, :] = owner[-1, :] = owner[:, 0] = owner[:, -1] = WALL
+                    for r in range(1, low):
+                        for c in range(1, width - 1):
+                            if abs(2 * c + (r & 1) - x0) <= half or r <= floor:
+                                owner[r, c] = 1
+                    de = surface_drop(owner, low, par, c0 + ext[3], window)
+                    dw = surface_drop(owner, low, par, c0 + ext[2], -window)
+                    tried += 1
+                    found += de != dw
+    return found, tried
+
+
+def test_the_window_reads_alike_on_both_sides_of_a_grain():
+    found, tried = one_sided_decisions(0)
+    assert tried > 400 and found == 0
+
+
+@pytest.mark.xfail(strict=True, reason="disks' edges are grid extents (docs/model.md: a flaw)")
+@pytest.mark.parametrize("kind", [1, 2])
+def test_the_window_reads_alike_on_both_sides_of_a_disk(kind):
+    found, tried = one_sided_decisions(kind)
+    assert found == 0, f"{found} of {tried} mirror-symmetric beds read one side deeper"

@@ -119,20 +119,16 @@ def one_sided_decisions(kind: int) -> tuple[int, int]:
                         for c in range(1, width - 1):
                             if abs(2 * c + (r & 1) - x0) <= half or r <= floor:
                                 owner[r, c] = 1
-                    de = surface_drop(owner, low, par, c0 + ext[3], window)
-                    dw = surface_drop(owner, low, par, c0 + ext[2], -window)
+                    half_width = min(ext[3], -ext[2])  # as flow_step takes the edges
+                    de = surface_drop(owner, low, par, c0 + half_width, window)
+                    dw = surface_drop(owner, low, par, c0 - half_width, -window)
                     tried += 1
                     found += de != dw
     return found, tried
 
 
-def test_the_window_reads_alike_on_both_sides_of_a_grain():
-    found, tried = one_sided_decisions(0)
-    assert tried > 400 and found == 0
-
-
-@pytest.mark.xfail(strict=True, reason="disks' edges are grid extents (docs/model.md: a flaw)")
-@pytest.mark.parametrize("kind", [1, 2])
-def test_the_window_reads_alike_on_both_sides_of_a_disk(kind):
+@pytest.mark.parametrize("kind", [0, 1, 2])  # a grain, a medium disk, a large disk
+def test_the_window_reads_alike_on_both_sides(kind):
     found, tried = one_sided_decisions(kind)
-    assert found == 0, f"{found} of {tried} mirror-symmetric beds read one side deeper"
+    message = f"{found} of {tried} mirror-symmetric beds read one side deeper"
+    assert tried > 400 and found == 0, message

@@ -121,8 +121,9 @@ class ReferenceLattice:
         low = min(r for r, _ in cells)
         inner = self.width - 2
         slope = {}
-        for d, up, edge, sign in ((E, NE, max(c for _, c in cells), 1),
-                                  (W, NW, min(c for _, c in cells), -1)):  # fmt: skip
+        col0 = self.centre[p][1]
+        half = min(max(c for _, c in cells) - col0, col0 - min(c for _, c in cells))
+        for d, up, edge, sign in ((E, NE, col0 + half, 1), (W, NW, col0 - half, -1)):
             k = min(self.flow_window, inner - edge if sign > 0 else edge - 1)
             if k <= 0 or not self.free(p, up):
                 continue

@@ -158,8 +158,7 @@ def surface_drop(owner, r_low, par, edge, k):
     column ``edge`` (``k`` < 0: toward the West), where its centre row has parity ``par``: how
     far below its lowest row the surface lies there. Rows of the other parity sit half a cell
     over; their cell half a width nearer the particle is read, on either side alike (so the
-    rule has no handedness for single grains; for disks see docs/model.md, Surface flow). The
-    floor row is a wall, so the scan ends."""
+    rule has no handedness). The floor row is a wall, so the scan ends."""
     j = 0
     while True:
         row = r_low - j
@@ -222,8 +221,11 @@ def flow_step(owner, p, r, c, par, t, window, drop, extent, lead, nlead):
     if not open_e and not open_w:
         return STAY
     low = r + extent[t, par, 0]
-    east_edge = c + extent[t, par, 3]
-    west_edge = c + extent[t, par, 2]
+    # the edges at the centre row's half-width on both sides: the rows of the other parity
+    # reach half a cell further on one side in grid columns, not in physical x
+    half = min(extent[t, par, 3], -extent[t, par, 2])
+    east_edge = c + half
+    west_edge = c - half
     ke = min(window, owner.shape[1] - 2 - east_edge)
     kw = min(window, west_edge - 1)
     de = 0

@@ -212,13 +212,19 @@ def band_displacement(
     return out
 
 
+def small_topped_columns(snapshot: Mapping[str, Any]) -> np.ndarray:
+    """Per inner column: is its top cell a small particle's? Shape ``(width,)`` bool."""
+    owner = surface_owner(snapshot)
+    species = np.asarray(snapshot["particle_species"])
+    return (owner >= 0) & (species[np.maximum(owner, 0)] == SMALL)
+
+
 def centre_over_edges(snapshot: Mapping[str, Any]) -> float:
     """Mean free-surface height of the middle third of the columns minus the outer thirds',
     over the columns topped by a small particle (a risen intruder's bump is not a heap); NaN
     when intruders top every column of a part."""
     surface = surface_height(snapshot).astype(float)
-    owner = surface_owner(snapshot)
-    small = (owner >= 0) & (np.asarray(snapshot["particle_species"])[np.maximum(owner, 0)] == SMALL)
+    small = small_topped_columns(snapshot)
     third = surface.size // 3
     middle = np.zeros(surface.size, bool)
     middle[third : surface.size - third] = True
@@ -343,7 +349,5 @@ def flank_angles(
     ``small_topped``: fit only the columns whose top cell is a small grain's."""
     fit = None
     if small_topped:
-        owner = surface_owner(snapshot)
-        species = np.asarray(snapshot["particle_species"])
-        fit = (owner >= 0) & (species[np.maximum(owner, 0)] == SMALL)
+        fit = small_topped_columns(snapshot)
     return flank_angles_of_surface(surface_height(snapshot), low, high, fit)

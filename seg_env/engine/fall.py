@@ -372,10 +372,8 @@ def substep_rigid(owner, counters, centre, kind, vdir, speed, rng, cells, ncells
             r = centre[p, 0]
             c = centre[p, 1]
             par = r & 1
-            if ncells[kind[p]] == 1:  # read here: a helper handed arrays pays reference counting
-                up = (owner[r + 1, c + par] == VOID and owner[r, c + 1] == VOID) or (
-                    owner[r + 1, c - 1 + par] == VOID and owner[r, c - 1] == VOID)  # fmt: skip
-                awake[p] = 1 if up else 0
+            if ncells[kind[p]] == 1:  # the gate's 0 (closed) or 1/2 (open to flow)
+                awake[p] = min(single_flow_gate(owner, r, c, par, flow_window), 1)
             else:
                 awake[p] = flow_open(owner, r, c, par, kind[p], lead, nlead)
             continue

@@ -37,7 +37,7 @@ from seg_env.engine.steps import (
 MOVED, PENDING, VISITED, MARKED = 1, 2, 4, 8  # bits of ``flags`` in the rigid sub-step
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def shuffled_candidates(owner, centre, kind, vdir, speed, rng, ncells, lead, nlead, extent,
                         contact, ncontact, side, window, drop, awake, active, now,
                         start):  # fmt: skip
@@ -91,7 +91,7 @@ def shuffled_candidates(owner, centre, kind, vdir, speed, rng, ncells, lead, nle
     return n
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def substep(owner, counters, centre, kind, vdir, speed, rng, cells, ncells, lead, nlead, trail,
             ntrail, extent, mass, contact, ncontact, side, restitution, friction, max_speed,
             fall_mode, fall_jitter, quiet_substeps, max_substeps, flow_window, flow_drop, stamp,
@@ -193,7 +193,7 @@ def substep(owner, counters, centre, kind, vdir, speed, rng, cells, ncells, lead
     return n_active, n_moved
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def substep_rigid(owner, counters, centre, kind, vdir, speed, rng, cells, ncells, lead, nlead,
                   trail, ntrail, extent, mass, contact, ncontact, side, restitution, friction,
                   max_speed, fall_mode, fall_jitter, quiet_substeps, max_substeps, flow_window,

@@ -77,6 +77,8 @@ def _crosscheck(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from seg_env.reproduce import FIGURES as REPRODUCE_FIGURES
+
     parser = argparse.ArgumentParser(
         prog="seg-env", description="Size segregation in a tapped granular bed (CA model)."
     )
@@ -101,11 +103,10 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--out", help="output folder (default runs/<scenario>)")
     sim.set_defaults(run=_simulate)
     rep = sub.add_parser("reproduce", help="the paper's figures beside the model's results")
-    rep.add_argument("figure", nargs="?", default="all",
-                     choices=["fig11", "fig12", "fig14", "fig15", "fig16", "flow", "controls",
-                              "calibration", "all"])  # fmt: skip
-    rep.add_argument("--seeds", type=int, default=8,
-                     help="seeds per scenario: the first N of the seed set")  # fmt: skip
+    rep.add_argument("figure", nargs="?", default="all", choices=[*REPRODUCE_FIGURES, "all"])
+    rep.add_argument("--seeds", type=int, default=32,
+                     help="seeds per scenario: the first N of the seed set (default 32: the "
+                          "test seeds)")  # fmt: skip
     rep.add_argument("--seed-set", choices=["test", "calibration"], default="test",
                      help="the figures' seeds (default test: seg_env.seeds)")  # fmt: skip
     rep.add_argument("--max-cycles", type=int, default=200, help="cycle cap (censoring)")

@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from seg_env import metrics, render, repose
+from seg_env import claims, metrics, render, repose
 from seg_env.codes import SPECIES_VOID
 from seg_env.controls import (
     CONTROL_AMPLITUDES,
@@ -35,7 +35,7 @@ from seg_env.seeds import CALIBRATION_SEEDS, first_test_seeds
 
 SEED_SETS = ("test", "calibration")
 
-FIGURES = ("fig11", "fig12", "fig14", "fig15", "fig16", "flow", "controls", "calibration")
+FIGURES = ("fig11", "fig12", "fig14", "fig15", "fig16", "claims", "flow", "controls", "calibration")
 #: The default dynamics of the fall (docs/model.md): every run here uses them unless it says.
 CALIBRATED = {"fall": Dynamics.fall, "fall_jitter": Dynamics.fall_jitter}
 #: The paper's uniform lift (Fig 12): an even amplitude, so a true translation on this lattice.
@@ -497,6 +497,8 @@ def reproduce(
                   "(`sooner`).", ""]  # fmt: skip
     if "fig16" in figures:
         parts.append(fig16(chosen, cycles, images))
+    if "claims" in figures:
+        parts.append(claims.report(seeds, cycles, images))
     if "flow" in figures:
         parts.append(repose.report(seeds, images))
     if "controls" in figures:

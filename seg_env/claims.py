@@ -1,0 +1,469 @@
+"""The paper's observations as claims on unseen seeds (engine rules part 3, issue #15).
+
+Each claim is a function that runs its experiment on the test seeds (:mod:`seg_env.seeds`: no
+parameter was chosen on them) and returns what it measured and whether the claim holds. They
+are shared by ``seg-env reproduce claims`` (the Claims section of docs/reproduction.md) and
+``tests/test_claims.py``, so a table and its test cannot disagree.
+
+Statistics: a comparison of two sets of segregation times is scipy's one-sided log-rank test,
+which counts the runs censored at the cycle cap (:func:`logrank_p`); a displacement is compared
+with noise by its standard error over seeds.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from seg_env import metrics
+from seg_env.controls import centre_and_wall
+from seg_env.engine import Simulation
+from seg_env.scenario import Scenario, load_scenario
+from seg_env.seeds import first_test_seeds
+
+#: Seeds per set of runs: a log-rank comparison needs at least 32 (issue #15).
+CLAIM_SEEDS = 32
+CYCLES = 200
+#: Fig 13's three readings (less lift toward the walls, about h/3 there), at h = 3; the
+#: bundled default of fig14_medium, fig15_large and mixing_medium is ``DEFAULT_SHAPE``.
+SHAPES = ("linear", "parabolic", "wall_layer")
+DEFAULT_SHAPE = "wall_layer"
+SHAPE_AMPLITUDE = 3
+EDGE_RATIO = 0.34
+SIGNIFICANCE = 0.05
+#: Standard errors a displacement must clear to count as more than noise.
+NOISE_SE = 2.5
+AMPLITUDES = (1, 2, 3, 4, 5)
+
+
+def logrank_p(first: list[int | None], second: list[int | None], cap: int) -> float:
+    """One-sided log-rank p-value that ``first`` segregates sooner than ``second``; ``None``
+    is a run censored at ``cap`` (scipy.stats.logrank; small p: sooner)."""
+    from scipy.stats import CensoredData, logrank
+
+    def data(times: list[int | None]) -> CensoredData:
+        return CensoredData(uncensored=[t for t in times if t is not None],
+                            right=[cap] * sum(t is None for t in times))  # fmt: skip
+
+    if not first or not second:
+        raise ValueError("times: got an empty set of runs, expected at least one in each")
+    return float(logrank(data(first), data(second), alternative="greater").pvalue)
+
+
+def median_time(times: list[int | None]) -> float:
+    """Median with censored runs (None) later than every reached one (inf)."""
+    return float(np.median([t if t is not None else np.inf for t in times]))
+
+
+def censored_share(times: list[int | None]) -> float:
+    return float(np.mean([t is None for t in times]))
+
+
+def shaped(name: str, shape: str, amplitude: int = SHAPE_AMPLITUDE) -> Scenario:
+    """``name`` under a lift of ``shape``: h = ``amplitude`` at the centre, ``EDGE_RATIO`` h
+    at the walls (``uniform``: h everywhere)."""
+    return load_scenario(name).with_profile(shape=shape, amplitude=amplitude,
+                                            edge_ratio=EDGE_RATIO)  # fmt: skip
+
+
+def near_walls(snapshot: dict, band: int = 8) -> float:
+    """Share of the intruders that are at the surface and whose centre is within ``band``
+    columns of a wall."""
+    width = snapshot["species"].shape[1] - 2
+    col = snapshot["particle_centre"][metrics.intruder_ids(snapshot), 1] - 1  # inner column
+    top = metrics.intruders_at_surface(snapshot)
+    return float(np.mean(top & ((col < band) | (col >= width - band)))) if top.size else math.nan
+
+
+@dataclass(frozen=True)
+class TappedRun:
+    """One run of ``CYCLES`` cycles: T_all (None: censored), whether every intruder had been
+    at the surface by the end, the centre's growth over the edges (rows), the mass-weighted
+    vertical displacement of the middle third and of the wall bands (rows,
+    :func:`seg_env.controls.centre_and_wall`), the share of intruders visible from above and
+    near the walls at the end, and the first and last beds' particle centres."""
+
+    seed: int
+    t_all: int | None
+    every_one_up: bool
+    growth: float
+    centre_up: float
+    wall_up: float
+    visible: float
+    near_walls: float
+    first: dict
+    last: dict
+
+
+def tapped(scenario: Scenario, seed: int, cycles: int = CYCLES) -> TappedRun:
+    """Tap ``scenario`` for ``cycles`` cycles from its start bed and measure it."""
+    sim = Simulation(scenario, seed=seed)
+    first = sim.snapshot()
+    seen = np.zeros(metrics.intruder_ids(first).size, bool)
+    t_all = None
+    for k in range(1, cycles + 1):
+        sim.run_cycle()
+        top = metrics.intruders_at_surface(sim.snapshot())
+        seen |= top
+        if t_all is None and top.size and top.all():
+            t_all = k
+    last = sim.snapshot()
+    centre, wall = centre_and_wall(first, last)
+    return TappedRun(
+        seed=seed,
+        t_all=t_all,
+        every_one_up=bool(seen.all()),
+        growth=metrics.centre_over_edges(last) - metrics.centre_over_edges(first),
+        centre_up=centre,
+        wall_up=wall,
+        visible=float(np.mean(metrics.intruders_at_surface(last))) if seen.size else math.nan,
+        near_walls=near_walls(last),
+        first=first,
+        last=last,
+    )
+
+
+def runs_of(scenario: Scenario, seeds: range, cycles: int = CYCLES) -> list[TappedRun]:
+    return [tapped(scenario, s, cycles) for s in seeds]
+
+
+def mean_se(values: list[float] | np.ndarray) -> tuple[float, float]:
+    """Mean and standard error of the finite values."""
+    v = np.asarray([x for x in values if np.isfinite(x)], float)
+    if v.size < 2:
+        return (float(v.mean()) if v.size else math.nan), math.nan
+    return float(v.mean()), float(v.std(ddof=1) / math.sqrt(v.size))
+
+
+@dataclass(frozen=True)
+class ShapeSummary:
+    """Item 1 (profile robustness) for one shape, with the convection of item 5."""
+
+    shape: str
+    every_one_up: float  # share of runs in which every intruder reached the surface
+    growth: float  # median over seeds, rows
+    centre_up: tuple[float, float]  # mean, se
+    extra_up: tuple[float, float]  # centre_up minus the uniform lift's, paired over seeds
+    walls_minus_centre: tuple[float, float]
+    median_t_all: float
+    censored: float
+
+    @property
+    def convects(self) -> bool:
+        """Up the middle beyond compaction (the uniform lift on the same seeds), and down the
+        walls relative to the centre, each by more than ``NOISE_SE`` standard errors."""
+        (up, up_se), (wall, wall_se) = self.extra_up, self.walls_minus_centre
+        return up > NOISE_SE * up_se and wall < -NOISE_SE * wall_se
+
+    @property
+    def holds(self) -> bool:
+        return (self.every_one_up == 1.0 and self.growth >= 2.0 and self.convects
+                and self.censored <= 0.1)  # fmt: skip
+
+
+def summarise(shape: str, runs: list[TappedRun], flat: list[TappedRun]) -> ShapeSummary:
+    times = [r.t_all for r in runs]
+    return ShapeSummary(
+        shape=shape,
+        every_one_up=float(np.mean([r.every_one_up for r in runs])),
+        growth=float(np.nanmedian([r.growth for r in runs])),
+        centre_up=mean_se([r.centre_up for r in runs]),
+        extra_up=mean_se([r.centre_up - f.centre_up for r, f in zip(runs, flat, strict=True)]),
+        walls_minus_centre=mean_se([r.wall_up - r.centre_up for r in runs]),
+        median_t_all=median_time(times),
+        censored=censored_share(times),
+    )
+
+
+@dataclass(frozen=True)
+class Claims:
+    """Every run the claims need, made once (``seg-env reproduce claims`` and the tests)."""
+
+    seeds: range
+    cycles: int
+    shapes: dict[str, list[TappedRun]]  # fig14_medium under each shape and "uniform"
+    fig15: list[TappedRun]  # fig15_large under its default profile
+    fig16: dict[tuple[str, int], list[int | None]]  # T_all at each centre lift h
+    fig12: tuple[np.ndarray, np.ndarray]  # intruder heights / bed height at 0 and cycles
+
+
+def fig12_heights(seed: int, cycles: int) -> tuple[np.ndarray, np.ndarray]:
+    """Intruder centre heights over the bed height of ``fig12_no_friction`` at cycle 0 and at
+    ``cycles``."""
+    sim = Simulation("fig12_no_friction", seed=seed)
+
+    def z() -> np.ndarray:
+        snap = sim.snapshot()
+        return metrics.centre_heights(snap)[metrics.intruder_ids(snap)] / metrics.bed_height(snap)
+
+    start = z()
+    sim.run(cycles)
+    return start, z()
+
+
+def t_all_only(scenario: Scenario, seed: int, cycles: int) -> int | None:
+    """T_all, stopping there."""
+    sim = Simulation(scenario, seed=seed)
+    for k in range(1, cycles + 1):
+        sim.run_cycle()
+        if metrics.intruders_at_surface(sim.snapshot()).all():
+            return k
+    return None
+
+
+def run_claims(seeds: int = CLAIM_SEEDS, cycles: int = CYCLES) -> Claims:
+    """Make every run: fig14_medium under each of ``SHAPES`` and a uniform lift (h = 3),
+    fig15_large under its default profile, Fig 16's amplitudes and Fig 12."""
+    chosen = first_test_seeds(seeds)
+    shapes = {s: runs_of(shaped("fig14_medium", s), chosen, cycles) for s in (*SHAPES, "uniform")}
+    fig15 = runs_of(load_scenario("fig15_large"), chosen, cycles)
+    fig16 = {(name, h): [t_all_only(load_scenario(name).with_profile(amplitude=h), s, cycles)
+                         for s in chosen]
+             for name in ("fig14_medium", "fig15_large") for h in AMPLITUDES}  # fmt: skip
+    z = [fig12_heights(s, cycles) for s in chosen]
+    fig12 = (np.concatenate([a for a, _ in z]), np.concatenate([b for _, b in z]))
+    return Claims(chosen, cycles, shapes, fig15, fig16, fig12)
+
+
+# ---------------------------------------------------------------- the claims, one by one
+
+
+def profile_robustness(c: Claims) -> tuple[list[ShapeSummary], float, bool]:
+    """Item 1: each shape's summary, the ratio of the largest median T_all to the smallest,
+    and whether the claim holds (every shape, and the ratio at most 2)."""
+    rows = [summarise(s, c.shapes[s], c.shapes["uniform"]) for s in SHAPES]
+    medians = [r.median_t_all for r in rows]
+    ratio = max(medians) / min(medians) if min(medians) > 0 else math.inf
+    return rows, ratio, all(r.holds for r in rows) and ratio <= 2.0
+
+
+def fig14_time(c: Claims) -> tuple[float, float, bool]:
+    """Item 2: Fig 14's median T_all and censored share (default profile); holds in 20..60
+    with at most 10 % censored."""
+    times = [r.t_all for r in c.shapes[DEFAULT_SHAPE]]
+    m, cens = median_time(times), censored_share(times)
+    return m, cens, 20 <= m <= 60 and cens <= 0.1
+
+
+def fig15_sooner(c: Claims) -> tuple[float, bool]:
+    """Item 2: Fig 15 sooner than Fig 14 (log-rank p)."""
+    p = logrank_p([r.t_all for r in c.fig15], [r.t_all for r in c.shapes[DEFAULT_SHAPE]],
+                  c.cycles)  # fmt: skip
+    return p, p < SIGNIFICANCE
+
+
+def at_the_top(c: Claims) -> dict[str, tuple[float, float, bool]]:
+    """Item 3: per scenario, the share of intruders visible from above at the last cycle, the
+    share at the surface near the walls, and whether at least 90 % are visible and most are
+    near the walls."""
+    out = {}
+    for name, runs in (("fig14_medium", c.shapes[DEFAULT_SHAPE]), ("fig15_large", c.fig15)):
+        visible = float(np.mean([r.visible for r in runs]))
+        walls = float(np.mean([r.near_walls for r in runs]))
+        out[name] = (visible, walls, visible >= 0.9 and walls > 0.5)
+    return out
+
+
+@dataclass(frozen=True)
+class Fig16:
+    medians: dict[tuple[str, int], float]
+    rises: dict[str, list[float]]  # median(h + 1) / median(h) - 1 for h = 2..4
+    p_5_vs_2: dict[str, float]
+    large_below: list[int]  # the h in 2..5 where large's median is below medium's
+
+    @property
+    def monotone(self) -> bool:
+        return all(r <= 0.10 for rs in self.rises.values() for r in rs)
+
+    @property
+    def holds(self) -> bool:
+        return (self.monotone and all(p < SIGNIFICANCE for p in self.p_5_vs_2.values())
+                and self.large_below == [2, 3, 4, 5])  # fmt: skip
+
+
+def fig16(c: Claims) -> Fig16:
+    """Item 4: medians, their rises from one h to the next over 2..5, h = 5 against h = 2 by
+    the log-rank test, and large against medium."""
+    names = ("fig14_medium", "fig15_large")
+    medians = {k: median_time(v) for k, v in c.fig16.items()}
+    rises = {}
+    for n in names:
+        rises[n] = [medians[n, h + 1] / medians[n, h] - 1 if np.isfinite(medians[n, h])
+                    else -1.0 for h in (2, 3, 4)]  # fmt: skip
+    p = {n: logrank_p(c.fig16[n, 5], c.fig16[n, 2], c.cycles) for n in names}
+    below = [h for h in (2, 3, 4, 5) if medians["fig15_large", h] < medians["fig14_medium", h]]
+    return Fig16(medians, rises, p, below)
+
+
+def uniform_roll(c: Claims) -> tuple[tuple[float, float], bool]:
+    """Item 5: under a uniform lift, centre minus walls (mean, se) within noise."""
+    m, se = mean_se([r.centre_up - r.wall_up for r in c.shapes["uniform"]])
+    return (m, se), abs(m) <= NOISE_SE * se
+
+
+@dataclass(frozen=True)
+class Fig12:
+    upper: tuple[float, float]  # share in the bed's upper quarter at 0 and at the end
+    lowest: tuple[float, float]
+    middle: tuple[float, float]
+
+    @property
+    def holds(self) -> bool:
+        return (self.upper[1] >= 0.4 and self.upper[1] > self.upper[0] and self.lowest[1] >= 0.1
+                and self.middle[1] <= 0.5 * self.middle[0])  # fmt: skip
+
+
+def fig12(c: Claims) -> Fig12:
+    """Item 6: the shares of intruder centres in the bed's upper quarter, lowest quarter and
+    middle half, at cycle 0 and at the end."""
+
+    def shares(z: np.ndarray) -> tuple[float, float, float]:
+        return (
+            float(np.mean(z >= 0.75)),
+            float(np.mean(z < 0.25)),
+            float(np.mean((z >= 0.25) & (z < 0.75))),
+        )
+
+    a, b = shares(c.fig12[0]), shares(c.fig12[1])
+    return Fig12((a[0], b[0]), (a[1], b[1]), (a[2], b[2]))
+
+
+# ---------------------------------------------------------------- the report
+
+
+def arrows(runs: list[TappedRun], ax: object, title: str) -> None:
+    """Mean displacement by starting place over ``runs``, as arrows on ``ax``."""
+    import warnings
+
+    from seg_env.crosscheck import displacement_field
+
+    fields = [displacement_field(r.first, r.last) for r in runs]
+    x, y = fields[0][0], fields[0][1]
+    with np.errstate(all="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # bins no particle started in
+        dx = np.nanmean([f[2] for f in fields], axis=0)
+        dy = np.nanmean([f[3] for f in fields], axis=0) * math.sqrt(3) / 2
+    ax.quiver(x, y * math.sqrt(3) / 2, dx, dy, angles="xy", scale_units="xy", scale=1)
+    ax.set_title(title, fontsize=9)
+    ax.set_xlabel("x (cell widths)")
+
+
+def _yes(flag: bool) -> str:
+    return "holds" if flag else "**fails**"
+
+
+def _t(m: float, cap: int) -> str:
+    return f"> {cap}" if not np.isfinite(m) else f"{m:g}"
+
+
+def report(seeds: int, cycles: int, images: Path) -> str:
+    """The Claims section of docs/reproduction.md, with its pictures."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    c = run_claims(seeds, cycles)
+    s = c.seeds
+    lines = ["## Claims on unseen seeds (engine rules part 3)", "",
+             f"`seg_env.claims`, test seeds {s.start}..{s.stop - 1} ({len(s)} per set of runs), "
+             f"{cycles} cycles; `tests/test_claims.py` checks the same numbers. Sets of "
+             "segregation times are compared by scipy's one-sided log-rank test, which counts "
+             f"censored runs (p < {SIGNIFICANCE}); displacements against {NOISE_SE} standard "
+             "errors over seeds.", "",
+             "### 1. The lift profile's shape (fig14_medium, h = 3, about h/3 at the walls)", "",
+             "Centre growth: median over seeds of `metrics.centre_over_edges` at the end minus "
+             "at cycle 0. Up beyond compaction: the middle third's mass-weighted rise minus "
+             "that under a uniform lift of 3 on the same seeds; walls − centre: the 5 wall "
+             "columns' displacement minus the middle third's (rows, mean ± se). The default "
+             f"shape is `{DEFAULT_SHAPE}`.", "",
+             "| shape | every intruder up | centre growth | up beyond compaction | walls − centre "
+             "| median T_all | censored | claim |",
+             "| --- | ---: | ---: | ---: | ---: | ---: | ---: | --- |"]  # fmt: skip
+    rows, ratio, ok = profile_robustness(c)
+    for r in rows:
+        lines.append(f"| `{r.shape}` | {r.every_one_up:.0%} | {r.growth:+.1f} | "
+                     f"{r.extra_up[0]:+.2f} ± {r.extra_up[1]:.2f} | {r.walls_minus_centre[0]:+.2f}"
+                     f" ± {r.walls_minus_centre[1]:.2f} | {_t(r.median_t_all, cycles)} | "
+                     f"{r.censored:.0%} | {_yes(r.holds)} |")  # fmt: skip
+    lines += ["", f"Largest over smallest median T_all across the shapes: {ratio:.2f} (at most "
+              f"2). Item 1 {_yes(ok)}.", ""]  # fmt: skip
+    m, cens, ok14 = fig14_time(c)
+    p15, ok15 = fig15_sooner(c)
+    lines += ["### 2. Fig 14 and Fig 15", "",
+              f"- Fig 14 median T_all {_t(m, cycles)} cycles, {cens:.0%} censored (the paper: "
+              f"all four up by about 40; the claim: 20..60, at most 10 % censored): "
+              f"{_yes(ok14)}.",
+              f"- Fig 15 sooner than Fig 14: log-rank p = {p15:.2g} ({_yes(ok15)}); medians "
+              f"{_t(median_time([r.t_all for r in c.fig15]), cycles)} and {_t(m, cycles)}.",
+              "", "### 3. Where the intruders end", "",
+              f"After {cycles} cycles: the share of intruders visible from above, and the share "
+              "at the surface within 8 columns of a wall (`seg_env.claims.near_walls`).", "",
+              "| scenario | visible | at the surface near the walls | claim (≥ 90 %, most) |",
+              "| --- | ---: | ---: | --- |"]  # fmt: skip
+    for name, (vis, walls, held) in at_the_top(c).items():
+        lines.append(f"| `{name}` | {vis:.0%} | {walls:.0%} | {_yes(held)} |")
+    f16 = fig16(c)
+    lines += [
+        "",
+        "### 4. Fig 16",
+        "",
+        "| h | medium median T_all | large median T_all |",
+        "| ---: | ---: | ---: |",
+    ]
+    for h in AMPLITUDES:
+        lines.append(f"| {h} | {_t(f16.medians['fig14_medium', h], cycles)} | "
+                     f"{_t(f16.medians['fig15_large', h], cycles)} |")  # fmt: skip
+    lines.append("")
+    for n in ("fig14_medium", "fig15_large"):
+        rises = ", ".join(f"{h}->{h + 1}: {r:+.0%}" for h, r in zip((2, 3, 4), f16.rises[n],
+                                                                   strict=True))  # fmt: skip
+        lines.append(
+            f"- `{n}`: rise of the median from one h to the next (at most +10 %): "
+            f"{rises}; h = 5 sooner than h = 2, log-rank p = {f16.p_5_vs_2[n]:.2g}."
+        )
+    lines += [f"- Large below medium at h = {', '.join(map(str, f16.large_below)) or 'none'} "
+              f"(of 2..5). Item 4 {_yes(f16.holds)}.", ""]  # fmt: skip
+    (um, use), ok_u = uniform_roll(c)
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.2), sharey=True)
+    arrows(c.shapes[DEFAULT_SHAPE], axes[0], f"`{DEFAULT_SHAPE}` profile, h = 3")
+    arrows(c.shapes["uniform"], axes[1], "uniform lift, h = 3")
+    axes[0].set_ylabel("height (cell widths)")
+    fig.tight_layout()
+    fig.savefig(images / "claims_convection.png", dpi=100)
+    plt.close(fig)
+    lines += [
+        "### 5. Convection",
+        "",
+        f"Mean displacement over {cycles} cycles by starting place, all seeds; the "
+        "wall-friction rows of item 1 give its numbers. Under the uniform lift, centre − "
+        f"walls is {um:+.2f} ± {use:.2f} rows: {'no roll' if ok_u else 'a roll'} "
+        f"({_yes(ok_u)}).",
+        "",
+        "![convection](images/claims_convection.png)",
+        "",
+    ]
+    f12 = fig12(c)
+    fig, ax = plt.subplots(figsize=(6, 3.2))
+    for z, label in ((c.fig12[0], "cycle 0"), (c.fig12[1], f"cycle {cycles}")):
+        ax.hist(z, bins=20, range=(0, 1.3), histtype="step", linewidth=1.5, label=label)
+    ax.set_xlabel("intruder centre height / bed height")
+    ax.set_ylabel("intruders")
+    ax.set_title(f"fig12_no_friction, {len(s)} seeds", fontsize=9)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(images / "claims_fig12.png", dpi=100)
+    plt.close(fig)
+    lines += ["### 6. Fig 12 (no wall friction, uniform h = 4)", "",
+              "| share of intruder centres | cycle 0 | cycle " + str(cycles) + " | claim |",
+              "| --- | ---: | ---: | --- |",
+              f"| upper quarter | {f12.upper[0]:.0%} | {f12.upper[1]:.0%} | at least 40 %, and "
+              "more than at 0 |",
+              f"| lowest quarter | {f12.lowest[0]:.0%} | {f12.lowest[1]:.0%} | at least 10 % |",
+              f"| middle half | {f12.middle[0]:.0%} | {f12.middle[1]:.0%} | at most half its "
+              "share at 0 |", "", f"Item 6 {_yes(f12.holds)}.", "",
+              "![fig12 histograms](images/claims_fig12.png)", ""]  # fmt: skip
+    return "\n".join(lines)

@@ -1,0 +1,119 @@
+"""The claims of engine rules part 3 (#15) on the 32 test seeds: `seg_env.claims`, the same
+numbers as the Claims section of docs/reproduction.md. One set of runs (about 30 s) serves
+every test. The claims the model does not meet yet are strict expected failures that carry
+the measured value, so that a change that brings one back shows."""
+
+import numpy as np
+import pytest
+
+from seg_env import claims
+
+NOT_YET = "not met by the model yet (#15): "
+
+
+@pytest.fixture(scope="module")
+def runs():
+    return claims.run_claims()
+
+
+def test_logrank_p_is_small_for_the_sooner_set_and_counts_censored_runs():
+    early, late = [10, 12, 14, 16] * 8, [20, 25, 30, 40] * 8
+    assert claims.logrank_p(early, late, 200) < 0.001
+    assert claims.logrank_p(late, early, 200) > 0.999
+    # censored runs are later than every reached one: half censored is not sooner
+    assert claims.logrank_p([20] * 16 + [None] * 16, [30] * 32, 200) > 0.05
+    with pytest.raises(ValueError, match="times"):
+        claims.logrank_p([], [1], 200)
+
+
+def test_near_walls_counts_only_intruders_at_the_surface(runs):
+    for r in runs.shapes[claims.DEFAULT_SHAPE]:
+        assert r.near_walls <= r.visible + 1e-12
+
+
+def test_every_intruder_reaches_the_surface_under_each_shape(runs):
+    rows, _, _ = claims.profile_robustness(runs)
+    assert [r.every_one_up for r in rows] == [1.0, 1.0, 1.0]
+    assert all(r.censored <= 0.1 for r in rows)
+
+
+def test_each_shape_convects_up_the_middle_and_down_the_walls(runs):
+    rows, _, _ = claims.profile_robustness(runs)
+    assert all(r.convects for r in rows), [(r.extra_up, r.walls_minus_centre) for r in rows]
+
+
+def test_median_segregation_times_agree_within_a_factor_of_two_across_shapes(runs):
+    _, ratio, _ = claims.profile_robustness(runs)
+    assert ratio <= 2.0
+
+
+@pytest.mark.xfail(strict=True, reason=NOT_YET + "median centre growth -0.5 (linear), +1.2 "
+                   "(parabolic), -0.6 (wall_layer) rows")  # fmt: skip
+def test_the_centre_grows_two_rows_over_the_edges_under_each_shape(runs):
+    rows, _, _ = claims.profile_robustness(runs)
+    assert all(r.growth >= 2.0 for r in rows), [r.growth for r in rows]
+
+
+@pytest.mark.xfail(strict=True, reason=NOT_YET + "median T_all 13 cycles")
+def test_fig14_median_segregation_time_is_20_to_60_cycles(runs):
+    assert claims.fig14_time(runs)[2]
+
+
+def test_fig15_is_sooner_than_fig14_by_the_logrank_test(runs):
+    p, holds = claims.fig15_sooner(runs)
+    assert holds, p
+
+
+def test_nine_in_ten_intruders_are_visible_from_above_at_the_end(runs):
+    top = claims.at_the_top(runs)
+    assert all(visible >= 0.9 for visible, _, _ in top.values()), top
+
+
+@pytest.mark.xfail(strict=True, reason=NOT_YET + "50 % of the intruders at the surface near "
+                   "the walls for both scenarios")  # fmt: skip
+def test_most_intruders_end_at_the_surface_near_the_walls(runs):
+    top = claims.at_the_top(runs)
+    assert all(walls > 0.5 for _, walls, _ in top.values()), top
+
+
+def test_large_intruders_segregate_sooner_than_medium_at_every_h_from_2_to_5(runs):
+    assert claims.fig16(runs).large_below == [2, 3, 4, 5]
+
+
+@pytest.mark.xfail(strict=True, reason=NOT_YET + "medium medians 14, 13, 15, 18 at h = 2..5 "
+                   "(+15 %, +20 %); large 10, 10, 8, 10 (+25 %)")  # fmt: skip
+def test_fig16_median_does_not_rise_by_more_than_10_percent_per_step(runs):
+    assert claims.fig16(runs).monotone
+
+
+@pytest.mark.xfail(strict=True, reason=NOT_YET + "log-rank p 1.0 (medium) and 0.097 (large)")
+def test_fig16_h5_is_sooner_than_h2_by_the_logrank_test(runs):
+    p = claims.fig16(runs).p_5_vs_2
+    assert all(v < claims.SIGNIFICANCE for v in p.values()), p
+
+
+def test_a_uniform_lift_drives_no_roll(runs):
+    (mean, se), holds = claims.uniform_roll(runs)
+    assert holds, (mean, se)
+
+
+def test_fig12_upper_group_grows_past_40_percent(runs):
+    f = claims.fig12(runs)
+    assert f.upper[1] >= 0.4 and f.upper[1] > f.upper[0], f
+
+
+@pytest.mark.xfail(strict=True, reason=NOT_YET + "lowest quarter 20 % at cycle 0, 0 % at 200; "
+                   "middle half 52 % -> 35 %")  # fmt: skip
+def test_fig12_keeps_a_bottom_group_and_empties_the_middle(runs):
+    f = claims.fig12(runs)
+    assert f.lowest[1] >= 0.1 and f.middle[1] <= 0.5 * f.middle[0], f
+
+
+def test_claims_report_writes_its_tables_and_pictures(tmp_path, monkeypatch):
+    small = claims.run_claims(seeds=2, cycles=20)
+    monkeypatch.setattr(claims, "run_claims", lambda seeds, cycles: small)
+    text = claims.report(2, 20, tmp_path)
+    assert "### 1. The lift profile's shape" in text and "log-rank" in text
+    assert (tmp_path / "claims_convection.png").exists()
+    assert (tmp_path / "claims_fig12.png").exists()
+    assert np.isfinite(claims.fig16(small).medians["fig15_large", 3]) or "> 20" in text

@@ -69,15 +69,6 @@ def shaped(name: str, shape: str, amplitude: int = SHAPE_AMPLITUDE) -> Scenario:
                                             edge_ratio=EDGE_RATIO)  # fmt: skip
 
 
-def near_walls(snapshot: dict, band: int = 8) -> float:
-    """Share of the intruders that are at the surface and whose centre is within ``band``
-    columns of a wall."""
-    width = snapshot["species"].shape[1] - 2
-    col = snapshot["particle_centre"][metrics.intruder_ids(snapshot), 1] - 1  # inner column
-    top = metrics.intruders_at_surface(snapshot)
-    return float(np.mean(top & ((col < band) | (col >= width - band)))) if top.size else math.nan
-
-
 @dataclass(frozen=True)
 class TappedRun:
     """One run of ``CYCLES`` cycles: T_all (None: censored), whether every intruder had been
@@ -120,7 +111,7 @@ def tapped(scenario: Scenario, seed: int, cycles: int = CYCLES) -> TappedRun:
         centre_up=centre,
         wall_up=wall,
         visible=float(np.mean(metrics.intruders_at_surface(last))) if seen.size else math.nan,
-        near_walls=near_walls(last),
+        near_walls=metrics.near_walls(last),
         first=first,
         last=last,
     )
@@ -401,7 +392,7 @@ def report(seeds: int, cycles: int, images: Path) -> str:
               f"{_t(median_time([r.t_all for r in c.fig15]), cycles)} and {_t(m, cycles)}.",
               "", "### 3. Where the intruders end", "",
               f"After {cycles} cycles: the share of intruders visible from above, and the share "
-              "at the surface within 8 columns of a wall (`seg_env.claims.near_walls`).", "",
+              "at the surface within 8 columns of a wall (`metrics.near_walls`).", "",
               "| scenario | visible | at the surface near the walls | claim (≥ 90 %, most) |",
               "| --- | ---: | ---: | --- |"]  # fmt: skip
     for name, (vis, walls, held) in at_the_top(c).items():

@@ -23,7 +23,7 @@ import numpy as np
 
 from seg_env import metrics
 from seg_env.controls import centre_and_wall
-from seg_env.reproduce import median_censored, near_walls, save_frame, sooner, two_groups
+from seg_env.reproduce import median_censored, save_frame, sooner, two_groups
 from seg_env.scenario import load_scenario
 from seg_env.seeds import first_test_seeds
 
@@ -249,12 +249,14 @@ def heap_section(results: dict, name: str, seeds: range, cycles: int, images: Pa
     h = int(load_scenario(name).container.profile.amplitude)
     lines = [f"## Heap, flanks and convection: `{name}` (h = {h})", "",
              f"After {cycles} cycles, means over {len(seeds)} seeds: the heap is the growth of "
-             "`metrics.centre_over_edges` since cycle 0 (rows), the flanks "
+             "`metrics.centre_over_edges` since cycle 0 (rows; over the seeds where it is "
+             "defined, not where intruders top a whole third), the flanks "
              "`metrics.flank_angles` of the last bed (degrees; NaN where a flank has under two "
              "points in its band), the roll the mass-weighted mean displacement of what started "
              "in the middle third minus that of the 5 columns by each wall "
              "(`metrics.band_displacement`, rows; positive: up the middle, down the walls), "
-             "near walls the share of intruders within 8 columns of a wall.", "",
+             "near walls the share of intruders at the surface within 8 columns of a wall "
+             "(`metrics.near_walls`).", "",
              "| model | wall friction | heap | roll | left flank | right flank | T_all "
              "| near walls |",
              "| --- | --- | ---: | ---: | ---: | ---: | --- | ---: |"]  # fmt: skip
@@ -263,9 +265,9 @@ def heap_section(results: dict, name: str, seeds: range, cycles: int, images: Pa
     for model in MODELS:
         for friction in (True, False):
             rs = _pick(results, model=model, scenario=name, friction=friction)
-            heap = float(np.mean([r.heap for r in rs]))
+            heap = _nanmean([r.heap for r in rs])  # NaN: intruders top a whole third
             left, right = (_nanmean([r.flanks[i] for r in rs]) for i in (0, 1))
-            walls = float(np.mean([near_walls(r.last) for r in rs]))
+            walls = float(np.mean([metrics.near_walls(r.last) for r in rs]))
             roll = float(np.mean([band_roll(r.first, r.last) for r in rs]))
             summary[model, friction] = heap
             rolls[model, friction] = roll
@@ -293,7 +295,9 @@ def heap_section(results: dict, name: str, seeds: range, cycles: int, images: Pa
                            images / f"crosscheck_{name}_{m}.png") for m in MODELS]  # fmt: skip
     ca_heap = summary["ca", True] - summary["ca", False]
     dem_heap = summary["dem", True] - summary["dem", False]
-    if abs(ca_heap - dem_heap) <= 1.0:
+    if not (np.isfinite(ca_heap) and np.isfinite(dem_heap)):
+        heap_text = "not comparable: intruders top a whole third in every seed of one run"
+    elif abs(ca_heap - dem_heap) <= 1.0:
         heap_text = "within a row of each other"
     elif ca_heap > dem_heap:
         heap_text = (

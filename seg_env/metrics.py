@@ -48,6 +48,23 @@ def intruders_at_surface(snapshot: Mapping[str, Any]) -> np.ndarray:
     return np.isin(intruder_ids(snapshot), shown)
 
 
+#: Columns from a wall within which an intruder's centre counts as near it.
+WALL_BAND = 8
+
+
+def near_walls(snapshot: Mapping[str, Any], band: int = WALL_BAND) -> float:
+    """Share of the intruders that are at the surface (:func:`intruders_at_surface`) with
+    their centre within ``band`` inner columns of a wall; a buried intruder by a wall does not
+    count. NaN without intruders."""
+    ids = intruder_ids(snapshot)
+    if ids.size == 0:
+        return float("nan")
+    width = np.asarray(snapshot["species"]).shape[1] - 2
+    col = np.asarray(snapshot["particle_centre"])[ids, 1] - 1  # inner column
+    close = (col < band) | (col >= width - band)
+    return float(np.mean(intruders_at_surface(snapshot) & close))
+
+
 def centre_heights(snapshot: Mapping[str, Any]) -> np.ndarray:
     """Height of every particle's centre above the floor, rows; shape ``(N,)`` float64."""
     return snapshot["particle_centre"][:, 0].astype(np.float64) - 1.0

@@ -71,17 +71,6 @@ class Run:
     final: dict
 
 
-#: Columns from a wall within which an intruder's centre counts as "at the wall".
-WALL_BAND = 8
-
-
-def near_walls(snapshot: dict) -> float:
-    """Share of the intruders whose centre is within `WALL_BAND` columns of a wall."""
-    width = snapshot["species"].shape[1] - 2
-    col = snapshot["particle_centre"][metrics.intruder_ids(snapshot), 1] - 1  # inner column
-    return float(np.mean((col < WALL_BAND) | (col >= width - WALL_BAND)))
-
-
 def run_until(scenario: Scenario, seed: int, cycles: int, stop_at_t_all: bool) -> Run:
     """Run up to ``cycles`` cycles of the scenario's profile, timing T_first and T_all; the
     heap is the growth of `metrics.centre_over_edges`, averaged over the last quarter of the
@@ -306,8 +295,8 @@ def fig14_15(name: str, figure: str, seeds: range, cycles: int, images: Path) ->
             "shorter segregation time than Fig 14's; no number is given"
         )
         verdict = ""  # compared with Fig 14's at the end, where both were run
-    start = np.mean([near_walls(Simulation(scenario, seed=s).snapshot()) for s in seeds])
-    end = np.mean([near_walls(r.final) for r in runs])
+    start = np.mean([metrics.near_walls(Simulation(scenario, seed=s).snapshot()) for s in seeds])
+    end = np.mean([metrics.near_walls(r.final) for r in runs])
     text = "\n".join([
         f"## Fig {figure[3:]}: `{name}` with wall friction (h = {h} at the centre)", "",
         f"Paper: {paper}.", "",
@@ -318,8 +307,9 @@ def fig14_15(name: str, figure: str, seeds: range, cycles: int, images: Path) ->
         f"the last quarter of {cycles} cycles; mean over seeds): {heap:.1f} with wall "
         f"friction, {heap_flat} (a uniform lift of any h is a translation: see the "
         "control section).",
-        f"- at the walls (`near_walls`: intruder centres within {WALL_BAND} columns of a "
-        f"wall): {start:.0%} of the intruders at the start, {end:.0%} after {cycles} cycles",
+        f"- at the walls (`metrics.near_walls`: intruders at the surface with their centre "
+        f"within {metrics.WALL_BAND} columns of a wall): {start:.0%} of the intruders at the "
+        f"start, {end:.0%} after {cycles} cycles",
         "", f"![final bed, seed {seeds[0]}](images/{picture})", "",
     ])  # fmt: skip
     return text, t_all

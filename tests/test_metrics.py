@@ -124,3 +124,16 @@ def test_band_displacement_of_hand_made_moves():
     assert np.isnan(metrics.band_displacement(snap, snap, [(4, 5)])[0])  # an empty band
     with pytest.raises(ValueError, match="bands"):
         metrics.band_displacement(snap, snap, [(2, 2)])
+
+
+def test_near_walls_counts_only_intruders_at_the_surface():
+    snap = Simulation("fig15_large", seed=1000).snapshot()  # layered: intruders on the floor
+    width = snap["species"].shape[1] - 2
+    col = snap["particle_centre"][metrics.intruder_ids(snap), 1] - 1
+    buried_by_a_wall = (col < metrics.WALL_BAND) | (col >= width - metrics.WALL_BAND)
+    assert buried_by_a_wall.any() and not metrics.intruders_at_surface(snap).any()
+    assert metrics.near_walls(snap) == 0.0
+    sim = Simulation("fig15_large", seed=1000)
+    sim.run(60)
+    late = sim.snapshot()
+    assert 0.0 <= metrics.near_walls(late) <= np.mean(metrics.intruders_at_surface(late))

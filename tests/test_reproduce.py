@@ -18,7 +18,6 @@ from seg_env.reproduce import (
     calibrated,
     fig12_heights,
     median_value,
-    near_walls,
     run_until,
     sooner,
     t_all_times,
@@ -93,15 +92,6 @@ def test_reproduce_command_writes_the_document(tmp_path):
     text = (tmp_path / "reproduction.md").read_text()
     assert "Fig 11" in text and "pile_small" in text
     assert (tmp_path / "images" / "fig11_pile_large.png").exists()
-
-
-@pytest.mark.xfail(strict=True, reason=MOVED + "25 % near the walls after 100 cycles (0 % at 0)")
-def test_risen_intruders_move_to_the_walls():
-    sc = calibrated("fig14_medium")
-    seeds = first_test_seeds(4)
-    start = np.mean([near_walls(Simulation(sc, seed=s).snapshot()) for s in seeds])
-    end = np.mean([near_walls(run_until(sc, s, 100, stop_at_t_all=False).final) for s in seeds])
-    assert end >= 0.5 and end > start + 0.3
 
 
 def test_reproduce_writes_the_wall_friction_figures(tmp_path):

@@ -11,10 +11,11 @@ from __future__ import annotations
 from numba import njit, prange
 
 from seg_env.engine.cycle import tap_cycle
+from seg_env.engine.jit import KERNEL
 from seg_env.engine.measures import measure_bed
 
 
-@njit(cache=True, parallel=True, error_model="numpy")
+@njit(parallel=True, **KERNEL)
 def tap_batch(lift, mask, out, lat, tab, prm, scr):
     """One tapping cycle of every lattice ``i`` with ``mask[i]``, in parallel; ``out[i]`` gets
     ``(substeps, moves, at_rest, lifted, rows_lost)``. ``lat`` and ``scr`` hold the batched
@@ -37,7 +38,7 @@ def tap_batch(lift, mask, out, lat, tab, prm, scr):
             out[i, 4] = lost
 
 
-@njit(cache=True, parallel=True, error_model="numpy")
+@njit(parallel=True, **KERNEL)
 def measure_batch(mask, owner, centre, species, zone_of_column, n_zones, n_bands, bin_size,
                   surface, top_owner, band_total, band_intruder, bin_total, bin_intruder,
                   bin_particles, column_cells, n_bins, lacey):  # fmt: skip

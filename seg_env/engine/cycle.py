@@ -7,10 +7,11 @@ from numba import njit
 
 from seg_env.codes import FALL_RIGID
 from seg_env.engine.fall import substep, substep_rigid
+from seg_env.engine.jit import KERNEL
 from seg_env.engine.lift import even_lift, lift_bed
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(inline="always", **KERNEL)
 def substep_any(lat, tab, prm, scr, now, heads, tails, woken):
     """One sub-step of the update that ``prm``'s fall mode names."""
     if prm[3] == FALL_RIGID:
@@ -18,7 +19,7 @@ def substep_any(lat, tab, prm, scr, now, heads, tails, woken):
     return substep(*lat, *tab, *prm, *scr, now)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**KERNEL)
 def settle(quiet_substeps, max_substeps, lat, tab, prm, scr):
     """Sub-steps until no particle is active (at rest: absorbing), ``quiet_substeps`` sub-steps
     in a row move nothing, or ``max_substeps`` is reached; returns
@@ -52,7 +53,7 @@ def settle(quiet_substeps, max_substeps, lat, tab, prm, scr):
     return n, moves, at_rest
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**KERNEL)
 def tap_cycle(lift, lat, tab, prm, scr):
     """One tapping cycle: the lift made even (:func:`even_lift`, one draw when some lift is
     odd), :func:`lift_bed`, then :func:`settle`; counts the cycle. Returns

@@ -14,6 +14,7 @@ from __future__ import annotations
 from numba import njit
 
 from seg_env.codes import DOWN2, FALL, N_DIRECTIONS, REST, ROLL_CELLS, SE, SW, VOID, WALL
+from seg_env.engine.jit import LEAF
 from seg_env.engine.rng import rand_below, rand_unit
 from seg_env.engine.steps import (
     STAY,
@@ -37,7 +38,7 @@ from seg_env.engine.steps import (
 MOVED, PENDING, VISITED, MARKED = 1, 2, 4, 8  # bits of ``flags`` in the rigid sub-step
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(inline="always", **LEAF)
 def shuffled_candidates(owner, centre, kind, vdir, speed, rng, ncells, lead, nlead, extent,
                         contact, ncontact, side, window, drop, awake, active, now,
                         start):  # fmt: skip
@@ -91,7 +92,7 @@ def shuffled_candidates(owner, centre, kind, vdir, speed, rng, ncells, lead, nle
     return n
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**LEAF)
 def substep(owner, counters, centre, kind, vdir, speed, rng, cells, ncells, lead, nlead, trail,
             ntrail, extent, mass, contact, ncontact, side, restitution, friction, max_speed,
             fall_mode, fall_jitter, quiet_substeps, max_substeps, flow_window, flow_drop, stamp,
@@ -193,7 +194,7 @@ def substep(owner, counters, centre, kind, vdir, speed, rng, cells, ncells, lead
     return n_active, n_moved
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**LEAF)
 def substep_rigid(owner, counters, centre, kind, vdir, speed, rng, cells, ncells, lead, nlead,
                   trail, ntrail, extent, mass, contact, ncontact, side, restitution, friction,
                   max_speed, fall_mode, fall_jitter, quiet_substeps, max_substeps, flow_window,

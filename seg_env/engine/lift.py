@@ -9,10 +9,11 @@ import numpy as np
 from numba import njit
 
 from seg_env.codes import REST, VOID
+from seg_env.engine.jit import KERNEL
 from seg_env.engine.rng import rand_unit
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**KERNEL)
 def even_lift(lift, rng, out):
     """Write into ``out`` the lift of each column rounded to an even number of rows:
     ``2 * floor(lift / 2 + u)``, with one uniform ``u`` drawn for all columns, and only when
@@ -31,7 +32,7 @@ def even_lift(lift, rng, out):
     return odd
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**KERNEL)
 def lift_bed(owner, centre, kind, vdir, speed, cells, ncells, extent, lift, order):
     """Lift every particle by ``lift[centre column - 1]`` rows (even numbers), from the top
     of the bed down.

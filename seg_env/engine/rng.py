@@ -10,6 +10,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from seg_env.engine.jit import LEAF
+
 GOLDEN = 0x9E3779B97F4A7C15
 MIX1 = 0xBF58476D1CE4E5B9
 MIX2 = 0x94D049BB133111EB
@@ -51,7 +53,7 @@ def fork_streams(source: int | np.integer, lattices: np.ndarray) -> np.ndarray:
     return _mix64_array(salted ^ _mix64_array(index * np.uint64(GOLDEN)))
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**LEAF)
 def next_u64(rng: np.ndarray) -> np.uint64:
     """Advance the stream and return 64 random bits."""
     s = rng[0] + np.uint64(GOLDEN)
@@ -61,13 +63,13 @@ def next_u64(rng: np.ndarray) -> np.uint64:
     return z ^ (z >> np.uint64(31))
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**LEAF)
 def rand_below(rng: np.ndarray, n: int) -> int:
     """An integer in ``[0, n)`` (multiply-shift on the high 32 bits; n < 2**32)."""
     return np.int64(((next_u64(rng) >> np.uint64(32)) * np.uint64(n)) >> np.uint64(32))
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**LEAF)
 def rand_unit(rng: np.ndarray) -> float:
     """A float in ``[0, 1)`` with 53 random bits."""
     return np.float64(next_u64(rng) >> np.uint64(11)) * UNIT

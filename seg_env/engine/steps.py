@@ -32,13 +32,14 @@ from seg_env.codes import (
     E,
     W,
 )
+from seg_env.engine.jit import LEAF
 from seg_env.engine.rng import rand_below, rand_unit
 
 ON_LATTICE_TOL = 1e-6  # |rebound angle - lattice angle| / 60 degrees below which it is on-lattice
 STAY = -1  # rest_step: the particle stays at rest
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**LEAF)
 def neighbour(r, c, m):
     """Grid cell one move ``m`` (a direction, or DOWN2) from ``(r, c)``."""
     par = r & 1
@@ -57,7 +58,7 @@ def neighbour(r, c, m):
     return r - 1, c - 1 + par  # SW
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**LEAF)
 def edge_vacant(owner, r, c, par, t, m, lead, nlead):
     """True when every cell a move ``m`` enters is VOID."""
     n = nlead[t, par, m]
@@ -70,7 +71,7 @@ def edge_vacant(owner, r, c, par, t, m, lead, nlead):
     return True
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**LEAF)
 def edge_passable(owner, r, c, par, t, m, lead, nlead):
     """True when every cell a move ``m`` enters is VOID or a wall (the path of a drop may
     graze a wall: a grain slides down it)."""
@@ -81,7 +82,7 @@ def edge_passable(owner, r, c, par, t, m, lead, nlead):
     return True
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**LEAF)
 def edge_unclaimed(stamp, now, r, c, par, t, m, lead, nlead):
     """True when no cell a move ``m`` enters was claimed in this sub-step."""
     n = nlead[t, par, m]
@@ -94,7 +95,7 @@ def edge_unclaimed(stamp, now, r, c, par, t, m, lead, nlead):
     return True
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**LEAF)
 def drop_free(owner, r, c, par, t, extent, lead, nlead):
     """Can the particle drop two rows straight down (DOWN2)? Its new cells must be VOID and
     the cells of its SW and SE steps, which it passes, VOID or wall."""
@@ -115,7 +116,7 @@ def drop_free(owner, r, c, par, t, extent, lead, nlead):
     )
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(inline="always", **LEAF)
 def flow_open(owner, r, c, par, t, lead, nlead):
     """1 when the particle could start a surface-flow roll to some side (:func:`flow_step`):
     its NE and E steps free, or its NW and W steps; else 0. A resting particle open to flow is
@@ -132,7 +133,7 @@ def flow_open(owner, r, c, par, t, lead, nlead):
     return 0
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(inline="always", **LEAF)
 def single_flow_gate(owner, r, c, par, window):
     """For a held single-cell grain, before :func:`flow_step`: 0 when no side is open to flow
     (its upper and side neighbours on that side taken: it may sleep, :func:`flow_open`); 1
@@ -152,7 +153,7 @@ def single_flow_gate(owner, r, c, par, window):
     return gate
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(inline="always", **LEAF)
 def surface_drop(owner, r_low, par, edge, k):
     """Rows of VOID cells from ``r_low`` down at ``k`` cell widths beyond a particle's edge
     column ``edge`` (``k`` < 0: toward the West), where its centre row has parity ``par``: how
@@ -173,7 +174,7 @@ def surface_drop(owner, r_low, par, edge, k):
         j += 1
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(inline="always", **LEAF)
 def roll_reach(owner, p, r, c, par, t, d, most, lead, nlead):
     """The fewest cells, up to ``most``, that particle ``p`` can roll ``d`` (E or W)
     along the surface so that it then falls (the downhill diagonal, SE after E or SW after W,
@@ -199,7 +200,7 @@ def roll_reach(owner, p, r, c, par, t, d, most, lead, nlead):
     return 0
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**LEAF)
 def flow_step(owner, p, r, c, par, t, window, drop, extent, lead, nlead):
     """Surface flow of a supported particle: STAY, or a roll E or W of ``n`` cells coded as
     the direction plus ``ROLL_CELLS * n`` (:func:`start_moving` decodes it). The falls
@@ -247,7 +248,7 @@ def flow_step(owner, p, r, c, par, t, window, drop, extent, lead, nlead):
     return W + ROLL_CELLS * nw
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**LEAF)
 def rest_step(owner, p, r, c, par, t, now, lead, nlead, contact, ncontact, side, extent,
               window, drop):  # fmt: skip
     """What a resting particle does: STAY (supported), FALL, or a roll E or W.
@@ -293,7 +294,7 @@ def rest_step(owner, p, r, c, par, t, now, lead, nlead, contact, ncontact, side,
     return STAY
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**LEAF)
 def start_moving(vdir, speed, p, step):
     """Set a resting particle going: FALL from speed 0, a one-cell roll (speed 1), or a
     surface-flow roll of ``n`` cells (speed ``n``, coded ``d + ROLL_CELLS * n`` by
@@ -307,7 +308,7 @@ def start_moving(vdir, speed, p, step):
         speed[p] = 1
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**LEAF)
 def rebound_direction(ideal_turns, rng):
     """Rebound direction around the ideal one, ``ideal_turns`` in units of 60 degrees.
 
@@ -330,7 +331,7 @@ def rebound_direction(ideal_turns, rng):
     return (k0 + 1) % N_DIRECTIONS
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**LEAF)
 def rebound_single(s, m_self, m_other, wall, d, restitution, friction, rng):
     """:func:`collide` for a single-cell particle, from the heaviest blocker's mass (``wall``:
     a wall blocks it); returns the new ``(direction, speed)`` with the same draws."""
@@ -349,7 +350,7 @@ def rebound_single(s, m_self, m_other, wall, d, restitution, friction, rng):
     return (k + N_DIRECTIONS - 1) % N_DIRECTIONS, new_speed
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**LEAF)
 def blocker_speed(p, d, owner, centre, kind, vdir, speed, lead, nlead):
     """The fastest downward speed among the particles that block the downward move ``d``
     (FALL, SW or SE) of particle ``p``; 0 for any other move, or when walls and particles at
@@ -372,7 +373,7 @@ def blocker_speed(p, d, owner, centre, kind, vdir, speed, lead, nlead):
     return v
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**LEAF)
 def collide_single(p, d, owner, centre, kind, vdir, speed, rng, mass, restitution, friction,
                    v_block):  # fmt: skip
     """:func:`collide` of a single-cell particle, from its blockers (SW and SE for FALL)."""
@@ -392,7 +393,7 @@ def collide_single(p, d, owner, centre, kind, vdir, speed, rng, mass, restitutio
                                        rng)  # fmt: skip
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(inline="always", **LEAF)
 def collide(p, d, owner, centre, kind, vdir, speed, rng, lead, nlead, ncells, mass,
             restitution, friction, v_block):  # fmt: skip
     """Velocity change of particle ``p`` whose move ``d`` (a direction or FALL) is blocked.
@@ -445,7 +446,7 @@ def collide(p, d, owner, centre, kind, vdir, speed, rng, lead, nlead, ncells, ma
     speed[p] = new_speed
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**LEAF)
 def after_move(d, step, s, max_speed):
     """Direction and speed after a move: going down gains a unit of speed per row (up to
     ``max_speed``), going up or sideways loses one, and at zero the particle turns to FALL."""
@@ -458,7 +459,7 @@ def after_move(d, step, s, max_speed):
     return d, s - 1
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**LEAF)
 def move_now(p, step, owner, centre, kind, vdir, speed, lead, nlead, trail, ntrail, max_speed):
     """Apply one move of a multi-cell particle ``p`` at once, with the speed rule."""
     r = centre[p, 0]
@@ -475,7 +476,7 @@ def move_now(p, step, owner, centre, kind, vdir, speed, lead, nlead, trail, ntra
     vdir[p], speed[p] = after_move(vdir[p], step, speed[p], max_speed)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**LEAF)
 def wake_around(owner, ncells, kind, awake, r, c):
     """Mark for a rest check the particles on the six neighbours of a vacated cell: those
     above it (NE, NW: their SW or SE step, their lower contacts), beside it (E, W: a roll) and

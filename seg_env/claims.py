@@ -22,7 +22,7 @@ from seg_env import metrics
 from seg_env.controls import centre_and_wall
 from seg_env.engine import Simulation
 from seg_env.scenario import Scenario, load_scenario
-from seg_env.seeds import first_test_seeds
+from seg_env.seeds import CALIBRATION_SEEDS, first_test_seeds
 
 #: Seeds per set of runs: a log-rank comparison needs at least 32 (issue #15).
 CLAIM_SEEDS = 32
@@ -181,10 +181,10 @@ class Claims:
     fig12: tuple[np.ndarray, np.ndarray]  # intruder heights / bed height at 0 and cycles
 
 
-def fig12_heights(seed: int, cycles: int) -> tuple[np.ndarray, np.ndarray]:
-    """Intruder centre heights over the bed height of ``fig12_no_friction`` at cycle 0 and at
-    ``cycles``."""
-    sim = Simulation("fig12_no_friction", seed=seed)
+def fig12_heights(seed: int, cycles: int, **dynamics: float | str) -> tuple[np.ndarray, np.ndarray]:
+    """Intruder centre heights over the bed height of ``fig12_no_friction`` (with
+    ``dynamics`` changed) at cycle 0 and at ``cycles``."""
+    sim = Simulation(load_scenario("fig12_no_friction").with_dynamics(**dynamics), seed=seed)
 
     def z() -> np.ndarray:
         snap = sim.snapshot()
@@ -322,6 +322,78 @@ def fig12(c: Claims) -> Fig12:
     return Fig12((a[0], b[0]), (a[1], b[1]), (a[2], b[2]))
 
 
+# ---------------------------------------------------------------- sensitivity (item 7)
+
+#: Every rule parameter of ``dynamics`` halved and doubled around its default (the middle
+#: value); ``fall_jitter`` (default 0, off) at round 1's 0.01; ``quiet_substeps`` halved
+#: rounds up to 2; the paper's synchronous update as one more row (item 8).
+SENSITIVITY = (
+    ("restitution", (0.25, 0.5, 1.0)),
+    ("friction", (0.1, 0.2, 0.4)),
+    ("max_speed", (4, 8, 16)),
+    ("angle_of_repose", (12.0, 24.0, 48.0)),
+    ("quiet_substeps", (2, 3, 6)),
+    ("fall_jitter", (0.0, 0.01)),
+    ("fall", ("rigid", "synchronous")),
+)
+SENSITIVITY_SEEDS = CALIBRATION_SEEDS[:8]
+
+
+@dataclass(frozen=True)
+class Sensitivity:
+    """The figures under one value of one parameter, on ``SENSITIVITY_SEEDS``."""
+
+    parameter: str
+    value: float | str
+    fig14_t_all: float
+    fig15_t_all: float
+    growth: float  # fig14_medium, median centre growth, rows
+    walls_minus_centre: float  # fig14_medium, rows
+    near_walls: float  # fig14_medium, share at the end
+    fig12_upper: float  # share in the upper quarter at the end
+    fig12_lowest: float
+
+
+def sensitivity_row(parameter: str, value: float | str, seeds: range = SENSITIVITY_SEEDS,
+                    cycles: int = CYCLES) -> Sensitivity:  # fmt: skip
+    """Figs 12, 14 and 15 with ``dynamics.<parameter> = value``."""
+    change = {parameter: value}
+    r14 = runs_of(load_scenario("fig14_medium").with_dynamics(**change), seeds, cycles)
+    r15 = runs_of(load_scenario("fig15_large").with_dynamics(**change), seeds, cycles)
+    z = np.concatenate([fig12_heights(s, cycles, **change)[1] for s in seeds])
+    return Sensitivity(
+        parameter, value,
+        median_time([r.t_all for r in r14]), median_time([r.t_all for r in r15]),
+        float(np.nanmedian([r.growth for r in r14])),
+        float(np.mean([r.wall_up - r.centre_up for r in r14])),
+        float(np.mean([r.near_walls for r in r14])),
+        float(np.mean(z >= 0.75)), float(np.mean(z < 0.25)),
+    )  # fmt: skip
+
+
+def sensitivity(seeds: range = SENSITIVITY_SEEDS, cycles: int = CYCLES) -> list[Sensitivity]:
+    return [sensitivity_row(p, v, seeds, cycles) for p, values in SENSITIVITY for v in values]
+
+
+def sensitivity_markdown(rows: list[Sensitivity], seeds: range, cycles: int) -> str:
+    default = {f: getattr(load_scenario("fig14_medium").dynamics, f) for f, _ in SENSITIVITY}
+    lines = ["### 7. Every rule parameter halved and doubled", "",
+             f"Calibration seeds {seeds.start}..{seeds.stop - 1}, {cycles} cycles; the "
+             "default value is marked. T_all: medians (fig14_medium, fig15_large); growth, "
+             "walls − centre and near walls: fig14_medium as in items 1 and 3; Fig 12: shares "
+             "of intruder centres in the bed's upper and lowest quarters at the end.", "",
+             "| parameter | value | fig14 T_all | fig15 T_all | growth | walls − centre "
+             "| near walls | fig12 upper | fig12 lowest |",
+             "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]  # fmt: skip
+    for r in rows:
+        mark = " (default)" if r.value == default[r.parameter] else ""
+        lines.append(f"| `{r.parameter}` | {r.value}{mark} | {_t(r.fig14_t_all, cycles)} | "
+                     f"{_t(r.fig15_t_all, cycles)} | {r.growth:+.1f} | "
+                     f"{r.walls_minus_centre:+.2f} | {r.near_walls:.0%} | {r.fig12_upper:.0%} | "
+                     f"{r.fig12_lowest:.0%} |")  # fmt: skip
+    return "\n".join(lines + [""])
+
+
 # ---------------------------------------------------------------- the report
 
 
@@ -457,4 +529,6 @@ def report(seeds: int, cycles: int, images: Path) -> str:
               f"| middle half | {f12.middle[0]:.0%} | {f12.middle[1]:.0%} | at most half its "
               "share at 0 |", "", f"Item 6 {_yes(f12.holds)}.", "",
               "![fig12 histograms](images/claims_fig12.png)", ""]  # fmt: skip
+    lines.append(sensitivity_markdown(sensitivity(SENSITIVITY_SEEDS, cycles), SENSITIVITY_SEEDS,
+                                      cycles))  # fmt: skip
     return "\n".join(lines)

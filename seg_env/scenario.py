@@ -224,6 +224,10 @@ class Scenario:
         container = dataclasses.replace(self.container, profile=profile)
         return dataclasses.replace(self, container=container)
 
+    def with_dynamics(self, **changes: Any) -> Scenario:
+        """A copy with rule parameters of ``dynamics`` changed (checked like the YAML's)."""
+        return dataclasses.replace(self, dynamics=dataclasses.replace(self.dynamics, **changes))
+
 
 # ---------------------------------------------------------------------------------- loading
 

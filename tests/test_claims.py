@@ -112,8 +112,23 @@ def test_fig12_keeps_a_bottom_group_and_empties_the_middle(runs):
 def test_claims_report_writes_its_tables_and_pictures(tmp_path, monkeypatch):
     small = claims.run_claims(seeds=2, cycles=20)
     monkeypatch.setattr(claims, "run_claims", lambda seeds, cycles: small)
+    rows = [claims.sensitivity_row("friction", v, range(1), 10) for v in (0.1, 0.2)]
+    monkeypatch.setattr(claims, "sensitivity", lambda seeds, cycles: rows)
     text = claims.report(2, 20, tmp_path)
+    assert "| `friction` | 0.2 (default) |" in text and "| `friction` | 0.1 |" in text
     assert "### 1. The lift profile's shape" in text and "log-rank" in text
     assert (tmp_path / "claims_convection.png").exists()
     assert (tmp_path / "claims_fig12.png").exists()
     assert np.isfinite(claims.fig16(small).medians["fig15_large", 3]) or "> 20" in text
+
+
+def test_every_rule_parameter_is_in_the_sensitivity_table():
+    from dataclasses import fields
+
+    from seg_env.scenario import Dynamics
+
+    varied = {name for name, _ in claims.SENSITIVITY}
+    # max_substeps is a safety cap, never reached by a settling bed (docs/model.md, Knobs)
+    assert {f.name for f in fields(Dynamics)} - varied == {"max_substeps"}
+    for name, values in claims.SENSITIVITY:
+        assert getattr(Dynamics, name) in values, name

@@ -138,14 +138,15 @@ class ShapeSummary:
     growth: float  # median over seeds, rows
     centre_up: tuple[float, float]  # mean, se
     extra_up: tuple[float, float]  # centre_up minus the uniform lift's, paired over seeds
-    walls_minus_centre: tuple[float, float]
+    walls_minus_centre: tuple[float, float]  # minus the uniform lift's, paired over seeds
     median_t_all: float
     censored: float
 
     @property
     def convects(self) -> bool:
-        """Up the middle beyond compaction (the uniform lift on the same seeds), and down the
-        walls relative to the centre, each by more than ``NOISE_SE`` standard errors."""
+        """Up the middle, and down the walls relative to the centre, each beyond what the
+        uniform lift gives on the same seeds (compaction) by more than ``NOISE_SE`` standard
+        errors."""
         (up, up_se), (wall, wall_se) = self.extra_up, self.walls_minus_centre
         return up > NOISE_SE * up_se and wall < -NOISE_SE * wall_se
 
@@ -163,7 +164,12 @@ def summarise(shape: str, runs: list[TappedRun], flat: list[TappedRun]) -> Shape
         growth=float(np.nanmedian([r.growth for r in runs])),
         centre_up=mean_se([r.centre_up for r in runs]),
         extra_up=mean_se([r.centre_up - f.centre_up for r, f in zip(runs, flat, strict=True)]),
-        walls_minus_centre=mean_se([r.wall_up - r.centre_up for r in runs]),
+        walls_minus_centre=mean_se(
+            [
+                (r.wall_up - r.centre_up) - (f.wall_up - f.centre_up)
+                for r, f in zip(runs, flat, strict=True)
+            ]
+        ),  # fmt: skip
         median_t_all=median_time(times),
         censored=censored_share(times),
     )
@@ -200,7 +206,8 @@ def t_all_only(scenario: Scenario, seed: int, cycles: int) -> int | None:
     sim = Simulation(scenario, seed=seed)
     for k in range(1, cycles + 1):
         sim.run_cycle()
-        if metrics.intruders_at_surface(sim.snapshot()).all():
+        top = metrics.intruders_at_surface(sim.snapshot())
+        if top.size and top.all():
             return k
     return None
 
@@ -267,7 +274,7 @@ class Fig16:
 
     @property
     def monotone(self) -> bool:
-        return all(r <= 0.10 for rs in self.rises.values() for r in rs)
+        return all(r <= 0.10 for rs in self.rises.values() for r in rs)  # NaN: False
 
     @property
     def holds(self) -> bool:
@@ -282,17 +289,20 @@ def fig16(c: Claims) -> Fig16:
     medians = {k: median_time(v) for k, v in c.fig16.items()}
     rises = {}
     for n in names:
-        rises[n] = [medians[n, h + 1] / medians[n, h] - 1 if np.isfinite(medians[n, h])
-                    else -1.0 for h in (2, 3, 4)]  # fmt: skip
+        # a censored median (inf) gives NaN, which fails the claim
+        with np.errstate(invalid="ignore"):
+            rises[n] = [float(np.float64(medians[n, h + 1]) / medians[n, h] - 1)
+                        for h in (2, 3, 4)]  # fmt: skip
     p = {n: logrank_p(c.fig16[n, 5], c.fig16[n, 2], c.cycles) for n in names}
     below = [h for h in (2, 3, 4, 5) if medians["fig15_large", h] < medians["fig14_medium", h]]
     return Fig16(medians, rises, p, below)
 
 
 def uniform_roll(c: Claims) -> tuple[tuple[float, float], bool]:
-    """Item 5: under a uniform lift, centre minus walls (mean, se) within noise."""
+    """Item 5: under a uniform lift, centre minus walls (mean, se) within noise and under half
+    a row (the cross-check's threshold for a roll)."""
     m, se = mean_se([r.centre_up - r.wall_up for r in c.shapes["uniform"]])
-    return (m, se), abs(m) <= NOISE_SE * se
+    return (m, se), abs(m) <= NOISE_SE * se and abs(m) < 0.5
 
 
 @dataclass(frozen=True)
@@ -432,7 +442,9 @@ def report(seeds: int, cycles: int, images: Path) -> str:
     c = run_claims(seeds, cycles)
     s = c.seeds
     lines = ["## Claims on unseen seeds (engine rules part 3)", "",
-             f"`seg_env.claims`, test seeds {s.start}..{s.stop - 1} ({len(s)} per set of runs), "
+             f"`seg_env.claims`, test seeds {s.start}..{s.stop - 1} ({len(s)} per set of runs"
+             + ("" if len(s) >= CLAIM_SEEDS else f"; fewer than the {CLAIM_SEEDS} the claims "
+                "ask for, so no verdict here stands") + "), "
              f"{cycles} cycles; `tests/test_claims.py` checks the same numbers. Sets of "
              "segregation times are compared by scipy's one-sided log-rank test, which counts "
              f"censored runs (p < {SIGNIFICANCE}); displacements against {NOISE_SE} standard "
@@ -441,7 +453,8 @@ def report(seeds: int, cycles: int, images: Path) -> str:
              "Centre growth: median over seeds of `metrics.centre_over_edges` at the end minus "
              "at cycle 0. Up beyond compaction: the middle third's mass-weighted rise minus "
              "that under a uniform lift of 3 on the same seeds; walls − centre: the 5 wall "
-             "columns' displacement minus the middle third's (rows, mean ± se). The default "
+             "columns' displacement minus the middle third's, minus the same under the uniform "
+             "lift (rows, mean ± se over seeds). The default "
              f"shape is `{DEFAULT_SHAPE}`.", "",
              "| shape | every intruder up | centre growth | up beyond compaction | walls − centre "
              "| median T_all | censored | claim |",
@@ -464,7 +477,8 @@ def report(seeds: int, cycles: int, images: Path) -> str:
               f"{_t(median_time([r.t_all for r in c.fig15]), cycles)} and {_t(m, cycles)}.",
               "", "### 3. Where the intruders end", "",
               f"After {cycles} cycles: the share of intruders visible from above, and the share "
-              "at the surface within 8 columns of a wall (`metrics.near_walls`).", "",
+              "at the surface near a wall (`metrics.near_walls`: at most one intruder's width "
+              "of bed between it and the wall).", "",
               "| scenario | visible | at the surface near the walls | claim (≥ 90 %, most) |",
               "| --- | ---: | ---: | --- |"]  # fmt: skip
     for name, (vis, walls, held) in at_the_top(c).items():

@@ -159,6 +159,14 @@ def _pick(results: dict[RunSpec, RunResult], **match: Any) -> list[RunResult]:
             if all(getattr(s, k) == v for k, v in match.items())]  # fmt: skip
 
 
+def _fig16_times(results: dict[RunSpec, RunResult], model: str, scenario: str,
+                 h: int) -> list[int | None]:  # fmt: skip
+    """T_all of the Fig 16 runs (with friction, stopped at T_all) at ``h``: not the heap runs
+    of the same scenario and h."""
+    return _times(_pick(results, model=model, scenario=scenario, h=h, friction=True,
+                        stop_at_t_all=True))  # fmt: skip
+
+
 def _plot(images: Path) -> Any:
     import matplotlib
 
@@ -187,7 +195,7 @@ def fig16_section(results: dict, seeds: range, cycles: int, images: Path) -> str
                                        for m in MODELS]):  # fmt: skip
         mids, lows, highs = [], [], []
         for h in AMPLITUDES:
-            times = _times(_pick(results, model=model, scenario=name, h=h))
+            times = _fig16_times(results, model, name, h)
             v = np.array([t if t is not None else cycles for t in times], float)
             mids.append(np.median(v))
             lows.append(np.percentile(v, 25))
@@ -197,7 +205,7 @@ def fig16_section(results: dict, seeds: range, cycles: int, images: Path) -> str
         label = f"{model.upper()} {name.split('_')[1]}"
         ax.errorbar(xs, mids, yerr=spread, marker="o", capsize=3, label=label)
     for h in AMPLITUDES:
-        cells = [median_censored(_times(_pick(results, model=m, scenario=n, h=h)), cycles)
+        cells = [median_censored(_fig16_times(results, m, n, h), cycles)
                  for n in ("fig14_medium", "fig15_large") for m in MODELS]  # fmt: skip
         lines.append(f"| {h} | " + " | ".join(cells) + " |")
     ax.set_xlabel("lift h (rows; DEM: 0.825 h d)")
@@ -210,20 +218,24 @@ def fig16_section(results: dict, seeds: range, cycles: int, images: Path) -> str
     lines += [""]
     any_faster = False
     for name in ("fig14_medium", "fig15_large"):
-        ca = [median_censored(_times(_pick(results, model="ca", scenario=name, h=h)), cycles)
+        ca = [median_censored(_fig16_times(results, "ca", name, h), cycles)
               for h in AMPLITUDES]  # fmt: skip
-        dem_2 = _times(_pick(results, model="dem", scenario=name, h=2))
-        dem_4 = _times(_pick(results, model="dem", scenario=name, h=4))
-        ca_2 = _times(_pick(results, model="ca", scenario=name, h=2))
-        ca_4 = _times(_pick(results, model="ca", scenario=name, h=4))
+        dem_2 = _fig16_times(results, "dem", name, 2)
+        dem_4 = _fig16_times(results, "dem", name, 4)
+        ca_2 = _fig16_times(results, "ca", name, 2)
+        ca_4 = _fig16_times(results, "ca", name, 4)
         lines.append(f"- `{name}`: sooner at h = 4 than at h = 2 (`sooner`): CA "
                      f"{'yes' if sooner(ca_4, ca_2, cycles) else 'no'}, DEM "
                      f"{'yes' if sooner(dem_4, dem_2, cycles) else 'no'}; CA medians "
                      f"{', '.join(ca)} for h = 1..5.")  # fmt: skip
         faster = []
         for h in AMPLITUDES:
-            ca_h = _times(_pick(results, model="ca", scenario=name, h=h))
-            if sooner(ca_h, _times(_pick(results, model="dem", scenario=name, h=h)), cycles):
+            ca_h = _fig16_times(results, "ca", name, h)
+            if sooner(
+                ca_h,
+                _fig16_times(results, "dem", name, h),
+                cycles,
+            ):
                 faster.append(h)
         lines.append(f"- `{name}`: the CA is sooner than the DEM (`sooner`) at h = "
                      f"{', '.join(map(str, faster)) or 'none'}.")  # fmt: skip
@@ -255,8 +267,8 @@ def heap_section(results: dict, name: str, seeds: range, cycles: int, images: Pa
              "points in its band), the roll the mass-weighted mean displacement of what started "
              "in the middle third minus that of the 5 columns by each wall "
              "(`metrics.band_displacement`, rows; positive: up the middle, down the walls), "
-             "near walls the share of intruders at the surface within 8 columns of a wall "
-             "(`metrics.near_walls`).", "",
+             "near walls the share of intruders at the surface near a wall (at most one "
+             "intruder's width of bed between it and the wall: `metrics.near_walls`).", "",
              "| model | wall friction | heap | roll | left flank | right flank | T_all "
              "| near walls |",
              "| --- | --- | ---: | ---: | ---: | ---: | --- | ---: |"]  # fmt: skip
@@ -264,7 +276,7 @@ def heap_section(results: dict, name: str, seeds: range, cycles: int, images: Pa
     rolls: dict = {}
     for model in MODELS:
         for friction in (True, False):
-            rs = _pick(results, model=model, scenario=name, friction=friction)
+            rs = _pick(results, model=model, scenario=name, friction=friction, stop_at_t_all=False)
             heap = _nanmean([r.heap for r in rs])  # NaN: intruders top a whole third
             left, right = (_nanmean([r.flanks[i] for r in rs]) for i in (0, 1))
             walls = float(np.mean([metrics.near_walls(r.last) for r in rs]))
@@ -277,7 +289,7 @@ def heap_section(results: dict, name: str, seeds: range, cycles: int, images: Pa
                          f"{walls:.0%} |")  # fmt: skip
     fig, axes = plt.subplots(1, 2, figsize=(9, 3.2), sharey=True)
     for ax, model in zip(axes, MODELS, strict=True):
-        rs = _pick(results, model=model, scenario=name, friction=True)
+        rs = _pick(results, model=model, scenario=name, friction=True, stop_at_t_all=False)
         fields = [displacement_field(r.first, r.last) for r in rs]
         x, y = fields[0][0], fields[0][1]
         with np.errstate(all="ignore"), warnings.catch_warnings():
@@ -291,7 +303,8 @@ def heap_section(results: dict, name: str, seeds: range, cycles: int, images: Pa
     fig.tight_layout()
     fig.savefig(images / f"crosscheck_{name}_convection.png", dpi=100)
     plt.close(fig)
-    pictures = [save_frame(_pick(results, model=m, scenario=name, friction=True)[0].last,
+    pictures = [save_frame(_pick(results, model=m, scenario=name, friction=True,
+                                 stop_at_t_all=False)[0].last,
                            images / f"crosscheck_{name}_{m}.png") for m in MODELS]  # fmt: skip
     ca_heap = summary["ca", True] - summary["ca", False]
     dem_heap = summary["dem", True] - summary["dem", False]
@@ -342,7 +355,9 @@ def fig12_section(results: dict, seeds: range, cycles: int) -> str:
              "| --- | ---: | ---: | ---: | --- |"]  # fmt: skip
     bottom, upper = {}, {}
     for model in MODELS:
-        z = np.concatenate([r.z_intruders for r in _pick(results, model=model)])
+        z = np.concatenate(
+            [r.z_intruders for r in _pick(results, model=model, scenario="fig12_no_friction")]
+        )
         bottom[model] = float(np.mean(z < 0.2))
         upper[model] = float(np.mean(z >= 0.5))
         lines.append(f"| {model.upper()} | {np.mean(z < 0.2):.0%} | "

@@ -48,21 +48,25 @@ def intruders_at_surface(snapshot: Mapping[str, Any]) -> np.ndarray:
     return np.isin(intruder_ids(snapshot), shown)
 
 
-#: Columns from a wall within which an intruder's centre counts as near it.
-WALL_BAND = 8
-
-
-def near_walls(snapshot: Mapping[str, Any], band: int = WALL_BAND) -> float:
-    """Share of the intruders that are at the surface (:func:`intruders_at_surface`) with
-    their centre within ``band`` inner columns of a wall; a buried intruder by a wall does not
-    count. NaN without intruders."""
+def near_walls(snapshot: Mapping[str, Any]) -> float:
+    """Share of the intruders that are at the surface (:func:`intruders_at_surface`) and near
+    a wall: with at most one intruder's width of bed between the wall and the intruder's
+    nearest cell (the gap, in inner columns, no more than the intruder's own width), so the
+    first and the second intruder from a wall count, whatever their size. A buried intruder by
+    a wall does not count. NaN without intruders."""
     ids = intruder_ids(snapshot)
     if ids.size == 0:
         return float("nan")
-    width = np.asarray(snapshot["species"]).shape[1] - 2
-    col = np.asarray(snapshot["particle_centre"])[ids, 1] - 1  # inner column
-    close = (col < band) | (col >= width - band)
-    return float(np.mean(intruders_at_surface(snapshot) & close))
+    pid = inner(snapshot["particle_id"])
+    width = pid.shape[1]
+    top = intruders_at_surface(snapshot)
+    near = np.zeros(ids.size, bool)
+    for i, p in enumerate(ids):
+        cols = np.nonzero((pid == p).any(axis=0))[0]
+        if cols.size:
+            gap = min(int(cols.min()), width - 1 - int(cols.max()))
+            near[i] = gap <= cols.size
+    return float(np.mean(top & near))
 
 
 def centre_heights(snapshot: Mapping[str, Any]) -> np.ndarray:

@@ -307,9 +307,9 @@ def fig14_15(name: str, figure: str, seeds: range, cycles: int, images: Path) ->
         f"the last quarter of {cycles} cycles; mean over seeds): {heap:.1f} with wall "
         f"friction, {heap_flat} (a uniform lift of any h is a translation: see the "
         "control section).",
-        f"- at the walls (`metrics.near_walls`: intruders at the surface with their centre "
-        f"within {metrics.WALL_BAND} columns of a wall): {start:.0%} of the intruders at the "
-        f"start, {end:.0%} after {cycles} cycles",
+        "- at the walls (`metrics.near_walls`: intruders at the surface with at most one "
+        f"intruder's width of bed between them and a wall): {start:.0%} of the intruders at "
+        f"the start, {end:.0%} after {cycles} cycles",
         "", f"![final bed, seed {seeds[0]}](images/{picture})", "",
     ])  # fmt: skip
     return text, t_all

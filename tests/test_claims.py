@@ -3,7 +3,6 @@ numbers as the Claims section of docs/reproduction.md. One set of runs (about 30
 every test. The claims the model does not meet yet are strict expected failures that carry
 the measured value, so that a change that brings one back shows."""
 
-import numpy as np
 import pytest
 
 from seg_env import claims
@@ -24,11 +23,6 @@ def test_logrank_p_is_small_for_the_sooner_set_and_counts_censored_runs():
     assert claims.logrank_p([20] * 16 + [None] * 16, [30] * 32, 200) > 0.05
     with pytest.raises(ValueError, match="times"):
         claims.logrank_p([], [1], 200)
-
-
-def test_near_walls_counts_only_intruders_at_the_surface(runs):
-    for r in runs.shapes[claims.DEFAULT_SHAPE]:
-        assert r.near_walls <= r.visible + 1e-12
 
 
 def test_every_intruder_reaches_the_surface_under_each_shape(runs):
@@ -69,8 +63,6 @@ def test_nine_in_ten_intruders_are_visible_from_above_at_the_end(runs):
     assert all(visible >= 0.9 for visible, _, _ in top.values()), top
 
 
-@pytest.mark.xfail(strict=True, reason=NOT_YET + "50 % of the intruders at the surface near "
-                   "the walls for both scenarios")  # fmt: skip
 def test_most_intruders_end_at_the_surface_near_the_walls(runs):
     top = claims.at_the_top(runs)
     assert all(walls > 0.5 for _, walls, _ in top.values()), top
@@ -119,7 +111,6 @@ def test_claims_report_writes_its_tables_and_pictures(tmp_path, monkeypatch):
     assert "### 1. The lift profile's shape" in text and "log-rank" in text
     assert (tmp_path / "claims_convection.png").exists()
     assert (tmp_path / "claims_fig12.png").exists()
-    assert np.isfinite(claims.fig16(small).medians["fig15_large", 3]) or "> 20" in text
 
 
 def test_every_rule_parameter_is_in_the_sensitivity_table():

@@ -126,14 +126,20 @@ def test_band_displacement_of_hand_made_moves():
         metrics.band_displacement(snap, snap, [(2, 2)])
 
 
-def test_near_walls_counts_only_intruders_at_the_surface():
-    snap = Simulation("fig15_large", seed=1000).snapshot()  # layered: intruders on the floor
-    width = snap["species"].shape[1] - 2
-    col = snap["particle_centre"][metrics.intruder_ids(snap), 1] - 1
-    buried_by_a_wall = (col < metrics.WALL_BAND) | (col >= width - metrics.WALL_BAND)
-    assert buried_by_a_wall.any() and not metrics.intruders_at_surface(snap).any()
-    assert metrics.near_walls(snap) == 0.0
-    sim = Simulation("fig15_large", seed=1000)
-    sim.run(60)
-    late = sim.snapshot()
-    assert 0.0 <= metrics.near_walls(late) <= np.mean(metrics.intruders_at_surface(late))
+def test_near_walls_counts_surface_intruders_up_to_one_width_from_a_wall():
+    buried = Simulation("fig15_large", seed=1000).snapshot()  # layered: intruders on the floor
+    assert not metrics.intruders_at_surface(buried).any()
+    assert metrics.near_walls(buried) == 0.0  # buried by a wall: not counted
+
+    def bed(positions):  # large disks (8 columns wide) resting on the floor, nothing on top
+        return Simulation({"name": "walls", "cycles": 0, "initial": {"method": "explicit"},
+                           "container": {"width": 40, "height": 20, "headroom": 10,
+                                         "profile": {"shape": "uniform", "amplitude": 0}},
+                           "particles": [{"species": "large", "count": len(positions),
+                                          "positions": positions}]}, seed=0).snapshot()  # fmt: skip
+
+    # touching the wall, and a second one touching it (8 columns of bed between it and the
+    # wall): both near; a third in the middle is not
+    assert metrics.near_walls(bed([[4, 3], [4, 11], [4, 26]])) == pytest.approx(2 / 3)
+    # the second one column further out: 9 columns between it and the wall
+    assert metrics.near_walls(bed([[4, 3], [4, 12], [4, 26]])) == pytest.approx(1 / 3)

@@ -1,16 +1,22 @@
 """numba options of the engine's kernels, in one place.
 
-- ``KERNEL``: every kernel. On-disk cache; numpy's error model (no Python-semantics checks on
+- ``KERNEL``: the cycle, lift and batch kernels (and, through ``LEAF``, the sub-steps). On-disk
+  cache; numpy's error model (no Python-semantics checks on
   integer division and modulo, which cannot divide by zero here).
 - ``LEAF``: the sub-steps, their helpers and the random stream (``steps.py``, ``fall.py``,
   ``rng.py``), which allocate nothing and only read and write arrays their caller holds:
   compiled without numba's reference counting (``_nrt=False``, a private numba option),
   whose atomic increments on every array handed to a helper were most of the run time
-  (docs/model.md, Speed). If a numba release drops the option, take it out here: the
-  results do not change, only the speed.
+  (docs/model.md, Speed). numba refuses options it does not know, so the option is used only
+  where this numba's CPU target lists it; without it the results are the same, only slower.
+
+numba's on-disk cache keys a function by its own file, not by these options: after editing this
+file, ``make clean`` (or delete the ``__pycache__`` folders) before running the kernels.
 """
 
 from __future__ import annotations
 
+from numba.core.cpu import CPUTargetOptions
+
 KERNEL = {"cache": True, "error_model": "numpy"}
-LEAF = {**KERNEL, "_nrt": False}
+LEAF = {**KERNEL, "_nrt": False} if hasattr(CPUTargetOptions, "_nrt") else dict(KERNEL)

@@ -21,18 +21,19 @@ import numpy as np
 from seg_env import metrics
 from seg_env.controls import centre_and_wall
 from seg_env.engine import Simulation
+from seg_env.repose import with_shape
+from seg_env.reproduce import count_censored, fig12_heights, median_value, t_all_times
 from seg_env.scenario import Scenario, load_scenario
 from seg_env.seeds import CALIBRATION_SEEDS, first_test_seeds
 
 #: Seeds per set of runs: a log-rank comparison needs at least 32 (issue #15).
 CLAIM_SEEDS = 32
 CYCLES = 200
-#: Fig 13's three readings (less lift toward the walls, about h/3 there), at h = 3; the
-#: bundled default of fig14_medium, fig15_large and mixing_medium is ``DEFAULT_SHAPE``.
+#: Fig 13's three readings (less lift toward the walls, about h/3 there), at h = 3
+#: (:func:`seg_env.repose.with_shape`); the bundled default of fig14_medium, fig15_large and
+#: mixing_medium is ``DEFAULT_SHAPE``.
 SHAPES = ("linear", "parabolic", "wall_layer")
 DEFAULT_SHAPE = "wall_layer"
-SHAPE_AMPLITUDE = 3
-EDGE_RATIO = 0.34
 SIGNIFICANCE = 0.05
 #: Standard errors a displacement must clear to count as more than noise.
 NOISE_SE = 2.5
@@ -53,20 +54,8 @@ def logrank_p(first: list[int | None], second: list[int | None], cap: int) -> fl
     return float(logrank(data(first), data(second), alternative="greater").pvalue)
 
 
-def median_time(times: list[int | None]) -> float:
-    """Median with censored runs (None) later than every reached one (inf)."""
-    return float(np.median([t if t is not None else np.inf for t in times]))
-
-
 def censored_share(times: list[int | None]) -> float:
-    return float(np.mean([t is None for t in times]))
-
-
-def shaped(name: str, shape: str, amplitude: int = SHAPE_AMPLITUDE) -> Scenario:
-    """``name`` under a lift of ``shape``: h = ``amplitude`` at the centre, ``EDGE_RATIO`` h
-    at the walls (``uniform``: h everywhere)."""
-    return load_scenario(name).with_profile(shape=shape, amplitude=amplitude,
-                                            edge_ratio=EDGE_RATIO)  # fmt: skip
+    return count_censored(times) / len(times)
 
 
 @dataclass(frozen=True)
@@ -170,7 +159,7 @@ def summarise(shape: str, runs: list[TappedRun], flat: list[TappedRun]) -> Shape
                 for r, f in zip(runs, flat, strict=True)
             ]
         ),  # fmt: skip
-        median_t_all=median_time(times),
+        median_t_all=median_value(times),
         censored=censored_share(times),
     )
 
@@ -187,42 +176,17 @@ class Claims:
     fig12: tuple[np.ndarray, np.ndarray]  # intruder heights / bed height at 0 and cycles
 
 
-def fig12_heights(seed: int, cycles: int, **dynamics: float | str) -> tuple[np.ndarray, np.ndarray]:
-    """Intruder centre heights over the bed height of ``fig12_no_friction`` (with
-    ``dynamics`` changed) at cycle 0 and at ``cycles``."""
-    sim = Simulation(load_scenario("fig12_no_friction").with_dynamics(**dynamics), seed=seed)
-
-    def z() -> np.ndarray:
-        snap = sim.snapshot()
-        return metrics.centre_heights(snap)[metrics.intruder_ids(snap)] / metrics.bed_height(snap)
-
-    start = z()
-    sim.run(cycles)
-    return start, z()
-
-
-def t_all_only(scenario: Scenario, seed: int, cycles: int) -> int | None:
-    """T_all, stopping there."""
-    sim = Simulation(scenario, seed=seed)
-    for k in range(1, cycles + 1):
-        sim.run_cycle()
-        top = metrics.intruders_at_surface(sim.snapshot())
-        if top.size and top.all():
-            return k
-    return None
-
-
 def run_claims(seeds: int = CLAIM_SEEDS, cycles: int = CYCLES) -> Claims:
     """Make every run: fig14_medium under each of ``SHAPES`` and a uniform lift (h = 3),
     fig15_large under its default profile, Fig 16's amplitudes and Fig 12."""
     chosen = first_test_seeds(seeds)
-    shapes = {s: runs_of(shaped("fig14_medium", s), chosen, cycles) for s in (*SHAPES, "uniform")}
+    fig14 = load_scenario("fig14_medium")
+    shapes = {s: runs_of(with_shape(fig14, s), chosen, cycles) for s in (*SHAPES, "uniform")}
     fig15 = runs_of(load_scenario("fig15_large"), chosen, cycles)
-    fig16 = {(name, h): [t_all_only(load_scenario(name).with_profile(amplitude=h), s, cycles)
-                         for s in chosen]
+    fig16 = {(name, h): t_all_times(load_scenario(name).with_profile(amplitude=h), chosen, cycles)
              for name in ("fig14_medium", "fig15_large") for h in AMPLITUDES}  # fmt: skip
-    z = [fig12_heights(s, cycles) for s in chosen]
-    fig12 = (np.concatenate([a for a, _ in z]), np.concatenate([b for _, b in z]))
+    z = [fig12_heights(s, (0, cycles))[0] for s in chosen]
+    fig12 = (np.concatenate([h[0] for h in z]), np.concatenate([h[cycles] for h in z]))
     return Claims(chosen, cycles, shapes, fig15, fig16, fig12)
 
 
@@ -242,7 +206,7 @@ def fig14_time(c: Claims) -> tuple[float, float, bool]:
     """Item 2: Fig 14's median T_all and censored share (default profile); holds in 20..60
     with at most 10 % censored."""
     times = [r.t_all for r in c.shapes[DEFAULT_SHAPE]]
-    m, cens = median_time(times), censored_share(times)
+    m, cens = median_value(times), censored_share(times)
     return m, cens, 20 <= m <= 60 and cens <= 0.1
 
 
@@ -286,7 +250,7 @@ def fig16(c: Claims) -> Fig16:
     """Item 4: medians, their rises from one h to the next over 2..5, h = 5 against h = 2 by
     the log-rank test, and large against medium."""
     names = ("fig14_medium", "fig15_large")
-    medians = {k: median_time(v) for k, v in c.fig16.items()}
+    medians = {k: median_value(v) for k, v in c.fig16.items()}
     rises = {}
     for n in names:
         # a censored median (inf) gives NaN, which fails the claim
@@ -370,10 +334,10 @@ def sensitivity_row(parameter: str, value: float | str, seeds: range = SENSITIVI
     change = {parameter: value}
     r14 = runs_of(load_scenario("fig14_medium").with_dynamics(**change), seeds, cycles)
     r15 = runs_of(load_scenario("fig15_large").with_dynamics(**change), seeds, cycles)
-    z = np.concatenate([fig12_heights(s, cycles, **change)[1] for s in seeds])
+    z = np.concatenate([fig12_heights(s, (cycles,), **change)[0][cycles] for s in seeds])
     return Sensitivity(
         parameter, value,
-        median_time([r.t_all for r in r14]), median_time([r.t_all for r in r15]),
+        median_value([r.t_all for r in r14]), median_value([r.t_all for r in r15]),
         float(np.nanmedian([r.growth for r in r14])),
         float(np.mean([r.wall_up - r.centre_up for r in r14])),
         float(np.mean([r.near_walls for r in r14])),
@@ -407,23 +371,6 @@ def sensitivity_markdown(rows: list[Sensitivity], seeds: range, cycles: int) -> 
 # ---------------------------------------------------------------- the report
 
 
-def arrows(runs: list[TappedRun], ax: object, title: str) -> None:
-    """Mean displacement by starting place over ``runs``, as arrows on ``ax``."""
-    import warnings
-
-    from seg_env.crosscheck import displacement_field
-
-    fields = [displacement_field(r.first, r.last) for r in runs]
-    x, y = fields[0][0], fields[0][1]
-    with np.errstate(all="ignore"), warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)  # bins no particle started in
-        dx = np.nanmean([f[2] for f in fields], axis=0)
-        dy = np.nanmean([f[3] for f in fields], axis=0) * math.sqrt(3) / 2
-    ax.quiver(x, y * math.sqrt(3) / 2, dx, dy, angles="xy", scale_units="xy", scale=1)
-    ax.set_title(title, fontsize=9)
-    ax.set_xlabel("x (cell widths)")
-
-
 def _yes(flag: bool) -> str:
     return "holds" if flag else "**fails**"
 
@@ -438,6 +385,8 @@ def report(seeds: int, cycles: int, images: Path) -> str:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
+    from seg_env.crosscheck import displacement_arrows
 
     c = run_claims(seeds, cycles)
     s = c.seeds
@@ -474,7 +423,7 @@ def report(seeds: int, cycles: int, images: Path) -> str:
               f"all four up by about 40; the claim: 20..60, at most 10 % censored): "
               f"{_yes(ok14)}.",
               f"- Fig 15 sooner than Fig 14: log-rank p = {p15:.2g} ({_yes(ok15)}); medians "
-              f"{_t(median_time([r.t_all for r in c.fig15]), cycles)} and {_t(m, cycles)}.",
+              f"{_t(median_value([r.t_all for r in c.fig15]), cycles)} and {_t(m, cycles)}.",
               "", "### 3. Where the intruders end", "",
               f"After {cycles} cycles: the share of intruders visible from above, and the share "
               "at the surface near a wall (`metrics.near_walls`: at most one intruder's width "
@@ -506,8 +455,8 @@ def report(seeds: int, cycles: int, images: Path) -> str:
               f"(of 2..5). Item 4 {_yes(f16.holds)}.", ""]  # fmt: skip
     (um, use), ok_u = uniform_roll(c)
     fig, axes = plt.subplots(1, 2, figsize=(9, 3.2), sharey=True)
-    arrows(c.shapes[DEFAULT_SHAPE], axes[0], f"`{DEFAULT_SHAPE}` profile, h = 3")
-    arrows(c.shapes["uniform"], axes[1], "uniform lift, h = 3")
+    displacement_arrows(c.shapes[DEFAULT_SHAPE], axes[0], f"`{DEFAULT_SHAPE}` profile, h = 3")
+    displacement_arrows(c.shapes["uniform"], axes[1], "uniform lift, h = 3")
     axes[0].set_ylabel("height (cell widths)")
     fig.tight_layout()
     fig.savefig(images / "claims_convection.png", dpi=100)

@@ -144,6 +144,20 @@ def displacement_field(first: dict, last: dict, bins: tuple[int, int] = ARROW_BI
     return np.array(xs), np.array(ys), np.array(dxs), np.array(dys)
 
 
+def displacement_arrows(runs: list[Any], ax: Any, title: str) -> None:
+    """The mean of :func:`displacement_field` over ``runs`` (anything with the ``first`` and
+    ``last`` snapshots of one run), as arrows on ``ax``, in physical units."""
+    fields = [displacement_field(r.first, r.last) for r in runs]
+    x, y = fields[0][0], fields[0][1]
+    with np.errstate(all="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # bins no particle started in
+        dx = np.nanmean([f[2] for f in fields], axis=0)
+        dy = np.nanmean([f[3] for f in fields], axis=0) * math.sqrt(3) / 2
+    ax.quiver(x, y * math.sqrt(3) / 2, dx, dy, angles="xy", scale_units="xy", scale=1)
+    ax.set_title(title, fontsize=9)
+    ax.set_xlabel("x (cell widths)")
+
+
 def _nanmean(values: list[float]) -> float:
     """The mean of the finite values, NaN when there are none."""
     finite = [v for v in values if np.isfinite(v)]
@@ -290,15 +304,7 @@ def heap_section(results: dict, name: str, seeds: range, cycles: int, images: Pa
     fig, axes = plt.subplots(1, 2, figsize=(9, 3.2), sharey=True)
     for ax, model in zip(axes, MODELS, strict=True):
         rs = _pick(results, model=model, scenario=name, friction=True, stop_at_t_all=False)
-        fields = [displacement_field(r.first, r.last) for r in rs]
-        x, y = fields[0][0], fields[0][1]
-        with np.errstate(all="ignore"), warnings.catch_warnings():
-            warnings.simplefilter("ignore", RuntimeWarning)  # bins no particle started in
-            dx = np.nanmean([f[2] for f in fields], axis=0)
-            dy = np.nanmean([f[3] for f in fields], axis=0) * math.sqrt(3) / 2
-        ax.quiver(x, y * math.sqrt(3) / 2, dx, dy, angles="xy", scale_units="xy", scale=1)
-        ax.set_title(f"{model.upper()}: mean displacement by starting place", fontsize=9)
-        ax.set_xlabel("x (cell widths)")
+        displacement_arrows(rs, ax, f"{model.upper()}: mean displacement by starting place")
     axes[0].set_ylabel("height (cell widths)")
     fig.tight_layout()
     fig.savefig(images / f"crosscheck_{name}_convection.png", dpi=100)

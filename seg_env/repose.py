@@ -8,7 +8,6 @@ not chosen on them (its default, 24 degrees, is the middle of the range of dry g
 
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -35,18 +34,12 @@ HEAP_CYCLES = (100, 200)
 
 def with_angle(scenario: Scenario, angle: float) -> Scenario:
     """``scenario`` with ``dynamics.angle_of_repose = angle`` degrees."""
-    return dataclasses.replace(
-        scenario, dynamics=dataclasses.replace(scenario.dynamics, angle_of_repose=angle)
-    )
+    return scenario.with_dynamics(angle_of_repose=angle)
 
 
 def with_shape(scenario: Scenario, shape: str) -> Scenario:
     """``scenario`` under a lift of ``shape`` at h = 3, a third of it at the walls."""
-    profile = dataclasses.replace(scenario.container.profile, shape=shape,
-                                  amplitude=HEAP_AMPLITUDE, edge_ratio=HEAP_EDGE_RATIO)  # fmt: skip
-    return dataclasses.replace(
-        scenario, container=dataclasses.replace(scenario.container, profile=profile)
-    )
+    return scenario.with_profile(shape=shape, amplitude=HEAP_AMPLITUDE, edge_ratio=HEAP_EDGE_RATIO)
 
 
 def cone(angle: float, seed: int) -> dict:

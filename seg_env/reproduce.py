@@ -10,7 +10,6 @@ dropped.
 
 from __future__ import annotations
 
-import dataclasses
 import statistics
 from dataclasses import dataclass
 from pathlib import Path
@@ -18,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from seg_env import claims, metrics, render, repose
+from seg_env import metrics, render, repose
 from seg_env.codes import SPECIES_VOID
 from seg_env.controls import (
     CONTROL_AMPLITUDES,
@@ -52,10 +51,7 @@ ROLL_PROBE = ("pile_small", 2, 100)
 
 def calibrated(name: str, **dynamics: float | str) -> Scenario:
     """A bundled scenario with the calibrated dynamics (and any ``dynamics`` overrides)."""
-    scenario = load_scenario(name)
-    return dataclasses.replace(
-        scenario, dynamics=dataclasses.replace(scenario.dynamics, **{**CALIBRATED, **dynamics})
-    )
+    return load_scenario(name).with_dynamics(**{**CALIBRATED, **dynamics})
 
 
 @dataclass
@@ -488,6 +484,8 @@ def reproduce(
     if "fig16" in figures:
         parts.append(fig16(chosen, cycles, images))
     if "claims" in figures:
+        from seg_env import claims  # it builds on this module's runs and measures
+
         parts.append(claims.report(seeds, cycles, images))
     if "flow" in figures:
         parts.append(repose.report(seeds, images))

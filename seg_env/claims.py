@@ -299,15 +299,14 @@ def fig12(c: Claims) -> Fig12:
 # ---------------------------------------------------------------- sensitivity (item 7)
 
 #: Every rule parameter of ``dynamics`` halved and doubled around its default (the middle
-#: value); ``fall_jitter`` (default 0, off) at round 1's 0.01; ``quiet_substeps`` halved
-#: rounds up to 2; the paper's synchronous update as one more row (item 8).
+#: value); ``quiet_substeps`` halved rounds up to 2; the paper's synchronous update as one
+#: more row (item 8).
 SENSITIVITY = (
     ("restitution", (0.25, 0.5, 1.0)),
     ("friction", (0.1, 0.2, 0.4)),
     ("max_speed", (4, 8, 16)),
     ("angle_of_repose", (12.0, 24.0, 48.0)),
     ("quiet_substeps", (2, 3, 6)),
-    ("fall_jitter", (0.0, 0.01)),
     ("fall", ("rigid", "synchronous")),
 )
 SENSITIVITY_SEEDS = CALIBRATION_SEEDS[:8]

@@ -125,6 +125,8 @@ class VibratoryBedEnv(TaskAttributes, gym.Env):
 
     ## Version History
 
+    - v1, engine rules part 3: `dynamics.fall_jitter` is removed (it was 0, off, by default,
+      so the default dynamics are unchanged bit for bit; a scenario naming it is refused).
     - v1, engine rules part 2: surface flow (a held grain or disk on a slope steeper than
       `dynamics.angle_of_repose`, 24 degrees, rolls down it; docs/model.md, Surface flow).
     - v1: the task written once (`seg_env.task`, `TaskParams`); separation's reward is a cost

@@ -36,13 +36,11 @@ SEED_SETS = ("test", "calibration")
 
 FIGURES = ("fig11", "fig12", "fig14", "fig15", "fig16", "claims", "flow", "controls", "calibration")
 #: The default dynamics of the fall (docs/model.md): every run here uses them unless it says.
-CALIBRATED = {"fall": Dynamics.fall, "fall_jitter": Dynamics.fall_jitter}
+CALIBRATED = {"fall": Dynamics.fall}
 #: The paper's uniform lift (Fig 12): an even amplitude, so a true translation on this lattice.
 UNIFORM_AMPLITUDE = 4
 
 
-#: The values of ``dynamics.fall_jitter`` that the calibration table compares.
-JITTERS = (0.0, 0.005, 0.01, 0.02, 0.05)
 #: Halved and doubled collision parameters (the sensitivity table of the Calibration section).
 SENSITIVITY = (("restitution", (0.25, 0.5, 1.0)), ("friction", (0.1, 0.2, 0.4)))
 #: The control run of the Calibration section: pile_small, h = 2, 100 cycles.
@@ -367,23 +365,24 @@ def roll_probe(seeds: range, **dynamics: float | str) -> tuple[float, float]:
 
 
 def calibration(seeds: range, cycles: int) -> str:
-    """Each value of ``dynamics.fall`` and ``fall_jitter`` (Figs 12, 14 and 15 and the roll of
-    a uniform lift), the restitution and the friction halved and doubled, and the lift
-    profile's shape (Fig 16's amplitudes for two shapes), on calibration seeds."""
+    """Each value of ``dynamics.fall`` (Figs 12, 14 and 15 and the roll of a uniform lift),
+    the restitution and the friction halved and doubled, and the lift profile's shape (Fig
+    16's amplitudes for two shapes), on calibration seeds."""
     name, h, probe_cycles = ROLL_PROBE
     probe = f"`{name}`, uniform h = {h}, {probe_cycles} cycles"
-    lines = ["## Calibration: the fall, `fall_jitter`, the collisions, the lift profile", "",
-             "The paper's synchronous update, and the rigid fall with each value of "
-             "`fall_jitter` (docs/model.md, the last section): "
+    lines = ["## Calibration: the fall, the collisions, the lift profile", "",
+             "The paper's synchronous update and the rigid fall (docs/model.md, the last "
+             "section): "
              f"median T_all of `fig14_medium` and `fig15_large` and Fig 12's split after "
              f"{cycles} cycles, and the heap and roll (centre − wall tracer displacement) of "
              f"the control run {probe}; calibration seeds {seeds.start}..{seeds.stop - 1}.", "",
-             "| fall, fall_jitter | fig14 T_all | fig15 T_all | fig12: lowest fifth "
+             "| fall | fig14 T_all | fig15 T_all | fig12: lowest fifth "
              "| fig12: two groups | control heap | control roll |",
              "| --- | --- | --- | ---: | --- | ---: | ---: |"]  # fmt: skip
-    variants = [("synchronous (the paper's update)", {"fall": "synchronous"})]
-    variants += [(f"{j:g}" + (" (default)" if j == CALIBRATED["fall_jitter"] else ""),
-                  {"fall_jitter": j}) for j in JITTERS]  # fmt: skip
+    variants = [
+        ("synchronous (the paper's update)", {"fall": "synchronous"}),
+        ("rigid (default)", {"fall": "rigid"}),
+    ]
     for label, dynamics in variants:
         cells = []
         for scenario_name in ("fig14_medium", "fig15_large"):

@@ -160,7 +160,6 @@ class Dynamics:
     friction: float = 0.2  # probability that a collision brings the particle to rest
     max_speed: int = 8  # cells of fall; a cap on the speed a falling particle gains
     fall: str = "rigid"  # calibrated (docs/model.md); "synchronous" is the paper's own update
-    fall_jitter: float = 0.0  # rigid fall only: probability of a random SW/SE step (off)
     quiet_substeps: int = 3  # K: a cycle ends after K sub-steps in which nothing moved
     max_substeps: int = 2000  # cap on the sub-steps of one cycle
     angle_of_repose: float = 24.0  # degrees: surface grains flow down steeper slopes
@@ -171,7 +170,6 @@ class Dynamics:
         _int("", "dynamics.max_speed", self.max_speed)
         if self.fall not in FALL_MODES:
             raise _fail("", "dynamics.fall", self.fall, f"one of {FALL_MODES}")
-        _float("", "dynamics.fall_jitter", self.fall_jitter, 0.0, 1.0)
         _int("", "dynamics.quiet_substeps", self.quiet_substeps)
         _int("", "dynamics.max_substeps", self.max_substeps)
         _float("", "dynamics.angle_of_repose", self.angle_of_repose, 0.0, 60.0)

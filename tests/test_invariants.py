@@ -60,9 +60,7 @@ def test_invariants_over_a_long_run_of_the_paper_scenario():
 
 @settings(deadline=None, max_examples=30)
 @given(seed=st.integers(1000, 1003),
-       dynamics=st.sampled_from([{"fall": "rigid", "fall_jitter": 0.05},
-                                 {"fall": "rigid", "fall_jitter": 1.0},
-                                 {"fall": "synchronous"}]),
+       dynamics=st.sampled_from([{"fall": "rigid"}, {"fall": "synchronous"}]),
        profiles=st.lists(lift_profiles, min_size=1, max_size=5))  # fmt: skip
 def test_invariants_hold_with_either_fall(seed, dynamics, profiles):
     data = copy.deepcopy(SMALL_MIXED)

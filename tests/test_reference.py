@@ -88,7 +88,7 @@ def test_kernels_match_the_reference_step_by_step(seed, width, small, friction, 
     ("seed", "fall"),
     [
         (1009, {"fall": "synchronous"}),
-        (1009, {"fall": "rigid", "fall_jitter": 0.3}),
+        (1009, {"fall": "rigid"}),
         (1004, {"fall": "rigid"}),
     ],
 )
@@ -113,16 +113,16 @@ def test_full_settle_equals_settling_one_sub_step_at_a_time(seed, fall):
             assert np.array_equal(getattr(whole.state, key), getattr(stepwise.state, key)), key
 
 
-@pytest.mark.parametrize(("seed", "jitter"), [(1000, 0.0), (1001, 0.3), (1002, 1.0)])
-def test_rigid_fall_matches_the_reference(seed, jitter):
+@pytest.mark.parametrize("seed", [1000, 1001, 1002])
+def test_rigid_fall_matches_the_reference(seed):
     data = scenario(18, 110, 0.2, 0.5)
-    data["dynamics"].update({"fall": "rigid", "fall_jitter": jitter})
+    data["dynamics"].update({"fall": "rigid"})
     sim = Simulation(load_scenario(data), seed=seed)
     rng = np.random.default_rng(seed)
     for cycle in range(3):
         ref = lift_both(sim, rng, cycle)
         for k in range(200):
-            active, _ = ref.substep_rigid(jitter)
+            active, _ = ref.substep_rigid()
             at_rest = settle(sim.state, sim._work, sim.scenario.dynamics, 1, 1)[2]
             assert_same(sim, ref, f"after sub-step {k} of cycle {cycle}")
             assert at_rest == (active == 0)
@@ -158,7 +158,7 @@ def test_the_support_rule_matches_the_reference(fall, species, disk, grains):
     for k in range(300):
         at_rest = settle(state, work, sc.dynamics, 1, 1)[2]
         if fall == "rigid":
-            ref.substep_rigid(sc.dynamics.fall_jitter)
+            ref.substep_rigid()
         else:
             ref.substep()
         theirs = ref.to_state()
@@ -188,7 +188,7 @@ def test_the_pour_matches_the_reference(fall):
     got = pour(queue, 3, top_row, sc.container.width, source, 5000,
                *kernel_args(state, work, work.tables, sc.dynamics))  # fmt: skip
     want = ref.pour([int(p) for p in queue], 3, top_row, sc.container.width, source, 5000,
-                    fall, sc.dynamics.fall_jitter)  # fmt: skip
+                    fall)  # fmt: skip
     assert (int(got[0]), int(got[1])) == want and want[1] == queue.shape[0]
     theirs = ref.to_state()
     for key in STATE_FIELDS:
@@ -216,7 +216,7 @@ def test_surface_flow_matches_the_reference(fall, angle):
     ref = reference_of(flowing)
     start = flowing.state.centre.copy()
     for k in range(2000):
-        active, _ = ref.substep_rigid(0.0) if fall == "rigid" else ref.substep()
+        active, _ = ref.substep_rigid() if fall == "rigid" else ref.substep()
         at_rest = settle(flowing.state, flowing._work, flowing.scenario.dynamics, 1, 1)[2]
         assert_same(flowing, ref, f"after sub-step {k}")
         if at_rest:

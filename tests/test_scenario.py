@@ -101,6 +101,7 @@ def _error(data, tmp_path):
         (lambda d: d["initial"].update(method="stack"), "initial.method"),
         (lambda d: d["dynamics"].update(friction=1.5), "dynamics.friction"),
         (lambda d: d["dynamics"].update(gravity=2), "dynamics.gravity"),
+        (lambda d: d["dynamics"].update(fall_jitter=0.01), "dynamics.fall_jitter"),  # removed
     ],
 )
 def test_bad_scenarios_name_file_field_and_value(small_mixed, tmp_path, change, field):
@@ -129,7 +130,7 @@ def test_unknown_scenario_lists_the_available_ones():
     [
         (lambda sc: dataclasses.replace(sc.dynamics, restitution=2.0), "dynamics.restitution"),
         (lambda sc: dataclasses.replace(sc.dynamics, fall="sideways"), "dynamics.fall"),
-        (lambda sc: dataclasses.replace(sc.dynamics, fall_jitter=-0.1), "dynamics.fall_jitter"),
+        (lambda sc: dataclasses.replace(sc.dynamics, quiet_substeps=0), "dynamics.quiet_substeps"),
         (lambda sc: dataclasses.replace(sc.initial, method="sprinkle"), "initial.method"),
         (lambda sc: sc.with_profile(amplitude=99), "container.profile.amplitude"),
         (lambda sc: sc.with_profile(shape="zigzag"), "container.profile.shape"),

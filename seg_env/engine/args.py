@@ -25,8 +25,8 @@ from seg_env.scenario import Dynamics
 
 LATTICE_FIELDS = ("owner", "counters", "centre", "kind", "vdir", "speed", "rng")
 SCRATCH_FIELDS = ("stamp", "active", "move", "awake", "order", "flags")
-PARAMETER_FIELDS = ("restitution", "friction", "max_speed", "fall", "fall_jitter",
-                    "quiet_substeps", "max_substeps", "flow_window", "flow_drop")  # fmt: skip
+PARAMETER_FIELDS = ("restitution", "friction", "max_speed", "fall", "quiet_substeps",
+                    "max_substeps", "flow_window", "flow_drop")  # fmt: skip
 # flow_window and flow_drop are derived from ``angle_of_repose`` (:func:`repose_window`)
 REPOSE_WINDOWS = range(4, 17)  # columns a surface grain looks ahead to judge the slope
 
@@ -63,8 +63,7 @@ def parameters(dyn: Dynamics) -> tuple:
     """``prm``: the rule parameters, typed as the kernels read them."""
     window, drop = repose_window(dyn.angle_of_repose)
     return (float(dyn.restitution), float(dyn.friction), int(dyn.max_speed), fall_code(dyn),
-            float(dyn.fall_jitter), int(dyn.quiet_substeps), int(dyn.max_substeps), window,
-            drop)  # fmt: skip
+            int(dyn.quiet_substeps), int(dyn.max_substeps), window, drop)  # fmt: skip
 
 
 def lattice_block(arrays: Mapping[str, np.ndarray] | object) -> tuple[np.ndarray, ...]:

@@ -65,6 +65,6 @@ def tap_cycle(lift, lat, tab, prm, scr):
     even_lift(lift, rng, rows)
     lifted, rows_lost = lift_bed(owner, centre, kind, vdir, speed, cells, ncells, extent, rows,
                                  scr[4])  # fmt: skip
-    n, moves, at_rest = settle(prm[5], prm[6], lat, tab, prm, scr)
+    n, moves, at_rest = settle(prm[4], prm[5], lat, tab, prm, scr)
     counters[0] += 1
     return n, moves, at_rest, lifted, rows_lost

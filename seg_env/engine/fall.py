@@ -15,7 +15,7 @@ from numba import njit
 
 from seg_env.codes import DOWN2, FALL, N_DIRECTIONS, REST, ROLL_CELLS, SE, SW, VOID, WALL
 from seg_env.engine.jit import LEAF
-from seg_env.engine.rng import rand_below, rand_unit
+from seg_env.engine.rng import rand_below
 from seg_env.engine.steps import (
     STAY,
     after_move,
@@ -95,7 +95,7 @@ def shuffled_candidates(owner, centre, kind, vdir, speed, rng, ncells, lead, nle
 @njit(**LEAF)
 def substep(owner, counters, centre, kind, vdir, speed, rng, cells, ncells, lead, nlead, trail,
             ntrail, extent, mass, contact, ncontact, side, restitution, friction, max_speed,
-            fall_mode, fall_jitter, quiet_substeps, max_substeps, flow_window, flow_drop, stamp,
+            fall_mode, quiet_substeps, max_substeps, flow_window, flow_drop, stamp,
             active, move, awake, order, flags, now):  # fmt: skip
     """One synchronous sub-step (the paper's update); returns ``(n_active, n_moved)``.
 
@@ -197,7 +197,7 @@ def substep(owner, counters, centre, kind, vdir, speed, rng, cells, ncells, lead
 @njit(**LEAF)
 def substep_rigid(owner, counters, centre, kind, vdir, speed, rng, cells, ncells, lead, nlead,
                   trail, ntrail, extent, mass, contact, ncontact, side, restitution, friction,
-                  max_speed, fall_mode, fall_jitter, quiet_substeps, max_substeps, flow_window,
+                  max_speed, fall_mode, quiet_substeps, max_substeps, flow_window,
                   flow_drop, stamp, active, link, awake, order, flags, now, heads, tails,
                   woken):  # fmt: skip
     """The ``rigid`` fall (the default; a documented departure): returns
@@ -208,9 +208,8 @@ def substep_rigid(owner, counters, centre, kind, vdir, speed, rng, cells, ncells
     2. They are queued by lowest row, in the shuffled order.
     3. Rows are taken lowest first, each queue first in, first out. A particle moves at most
        once per sub-step, into cells free at that moment. FALL is the drop of two rows when its
-       way is open (with probability ``fall_jitter`` an SW or SE step at random instead,
-       straight down if that side is blocked); with the drop blocked, the one free diagonal, or
-       either at random when both are free (a grain landing on the top of another). When it
+       way is open; with the drop blocked, the one free diagonal, or either at random when
+       both are free (a grain landing on the top of another). When it
        moves, the particles on the neighbours of the cells it left (not moved, not queued) are
        queued in id order: at or above the current row in this pass, below it in the next.
        Passes repeat while a queue is left.
@@ -282,16 +281,9 @@ def substep_rigid(owner, counters, centre, kind, vdir, speed, rng, cells, ncells
                     free_se = edge_vacant(owner, r, c, par, t, SE, lead, nlead)
                     drop = vdir[p] == FALL and drop_free(owner, r, c, par, t, extent, lead, nlead)
                 d = vdir[p]
-                if d == FALL:  # straight down, or a diagonal (fall_jitter; landing on a grain)
+                if d == FALL:  # straight down, or a diagonal (landing on a grain)
                     if drop:
                         step = DOWN2
-                        if fall_jitter > 0.0 and (
-                            fall_jitter >= 1.0 or rand_unit(rng) < fall_jitter
-                        ):
-                            if rand_below(rng, 2) == 0:
-                                step = SW if free_sw else DOWN2
-                            else:
-                                step = SE if free_se else DOWN2
                     elif free_sw and free_se:
                         step = SW if rand_below(rng, 2) == 0 else SE
                     elif free_sw:

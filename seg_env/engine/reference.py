@@ -273,14 +273,10 @@ class ReferenceLattice:
         self.counters[2] += 1
         return len(active), len(moves)
 
-    def fall_step(self, p: int, fall_jitter: float) -> int:
+    def fall_step(self, p: int) -> int:
         """The rigid fall's move of a FALL particle, or -1 when it has landed."""
         sw, se = self.free(p, SW), self.free(p, SE)
         if self.can_drop(p):
-            if fall_jitter > 0 and (fall_jitter >= 1 or self.stream.rand_unit() < fall_jitter):
-                if self.stream.rand_below(2) == 0:
-                    return SW if sw else DOWN2
-                return SE if se else DOWN2
             return DOWN2
         if sw and se:
             return SW if self.stream.rand_below(2) == 0 else SE
@@ -288,7 +284,7 @@ class ReferenceLattice:
             return SW if sw else SE
         return -1
 
-    def substep_rigid(self, fall_jitter: float) -> tuple[int, int]:
+    def substep_rigid(self) -> tuple[int, int]:
         """The ``rigid`` fall: one at a time, lowest first, from a queue keyed by (pass, lowest
         row, order of queueing); a move queues the particles beside the cells it left."""
         self.counters[1] += 1
@@ -334,7 +330,7 @@ class ReferenceLattice:
                 self.start(p, go)
             d = self.vdir[p]
             if d == FALL:
-                step = self.fall_step(p, fall_jitter)
+                step = self.fall_step(p)
                 if step < 0:
                     continue
             elif self.free(p, d):
@@ -417,7 +413,6 @@ class ReferenceLattice:
         source: tuple[int, int],
         max_substeps: int,
         fall: str,
-        fall_jitter: float,
     ) -> tuple[int, int]:
         """Drop ``queue``'s particles from the top, ``rate`` per sub-step, until all rest: the
         top cell on ``top_row`` or the row under it (one draw), the centre in a column of the
@@ -444,7 +439,7 @@ class ReferenceLattice:
                 self.centre[p] = (row, col)
                 self.vdir[p], self.speed[p] = FALL, 0
                 placed += 1
-            active, _ = self.substep_rigid(fall_jitter) if fall == "rigid" else self.substep()
+            active, _ = self.substep_rigid() if fall == "rigid" else self.substep()
             n += 1
             if placed >= len(queue) and active == 0:
                 break

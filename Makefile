@@ -16,7 +16,7 @@ $(STAMP): pyproject.toml Makefile
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet "$(TORCH_SPEC)"
-	$(PY) -m pip install --quiet -e ".[dev,dem]"
+	$(PY) -m pip install --quiet -e ".[dev,dem,ray]"
 	touch $(STAMP)
 
 lint: install
@@ -44,6 +44,7 @@ bench: install
 	OPENBLAS_NUM_THREADS=1 NUMBA_NUM_THREADS=1 $(PIN) $(PY) benchmarks/env.py
 	OPENBLAS_NUM_THREADS=1 NUMBA_NUM_THREADS=2 $(PY) benchmarks/vector.py
 	NUMBA_NUM_THREADS=2 $(PY) benchmarks/ppo.py
+	OPENBLAS_NUM_THREADS=1 $(PY) benchmarks/ray_backend.py
 
 # PPO on both tasks and every schedule on the evaluation seeds -> docs/benchmarks.md.
 baselines: install

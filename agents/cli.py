@@ -10,8 +10,10 @@ from typing import Any
 import yaml
 
 from agents import harness
-from agents.schedules import SCHEDULES, make_schedule
-from seg_env import ENV_IDS
+from agents.mpc import MPC, STREAMS, parse_spec
+from agents.schedules import available_schedules, make_schedule
+from seg_env import ENV_IDS, backend
+from seg_env.backend import LOCAL, Backend, chunks, run_tasks, set_threads
 from seg_env.env import VibratoryBedEnv
 
 
@@ -24,16 +26,16 @@ def task_of(env_id: str) -> str:
 def resolve_policy(spec: str, env_id: str) -> tuple[Any, str, dict]:
     """A schedule name or a trained model (its ``model.zip`` or run folder) -> (policy, name,
     env kwargs the policy needs)."""
-    if spec in SCHEDULES:
+    if spec in available_schedules():
         probe = VibratoryBedEnv(task=task_of(env_id))
         return make_schedule(spec, probe), spec, {}
+    planner = parse_spec(spec)
+    if planner is not None:
+        policy = MPC(task_of(env_id), **planner)
+        return policy, policy.name, {}
+    check_policy(spec)
     path = Path(spec)
     folder = path if path.is_dir() else path.parent
-    if not (folder / "model.zip").exists() and not path.is_file():
-        raise ValueError(
-            f"policy: got {spec!r}, expected a schedule ({', '.join(SCHEDULES)}) or a trained "
-            "model (a run folder or model.zip)"
-        )
     from agents.ppo import load_model
 
     config = folder / "config.yml"
@@ -54,14 +56,41 @@ def parse_seeds(text: str | None, episodes: int) -> list[int]:
         raise ValueError(f"--seeds: got {text!r}, expected 'a-b' or a comma list") from None
 
 
+def check_policy(spec: str) -> None:
+    """A ``ValueError`` unless ``spec`` names a schedule or a trained model (nothing loaded)."""
+    path = Path(spec)
+    folder = path if path.is_dir() else path.parent
+    if parse_spec(spec) is not None:
+        return
+    known = available_schedules()
+    if spec not in known and not (folder / "model.zip").exists() and not path.is_file():
+        raise ValueError(
+            f"policy: got {spec!r}, expected a schedule ({', '.join(known)}), mpc[:STREAM:K:H] "
+            "or a trained model (a run folder or model.zip)"
+        )
+
+
+def policy_task(spec: str, env_id: str, seeds: list[int], max_cycles: int) -> list:
+    """One task of a benchmark: ``spec`` on one chunk of seeds, in one native vector env."""
+    policy, name, env_kwargs = resolve_policy(spec, env_id)
+    set_threads()  # again: loading a model imports torch
+    return harness.run_policy(policy, name, {"task": task_of(env_id), **env_kwargs}, seeds,
+                              max_cycles)  # fmt: skip
+
+
 def run_benchmark(env_id: str, policies: list[str], seeds: list[int], max_cycles: int,
-                  out: Path) -> tuple[list[dict], list[Path]]:  # fmt: skip
-    task = task_of(env_id)
-    episodes, rows = [], []
+                  out: Path, on: Backend = LOCAL) -> tuple[list[dict], list[Path]]:  # fmt: skip
+    """Every policy on ``seeds``: one task per (policy, chunk of seeds), on ``on``; the
+    rows and files in the order of ``policies`` and seeds, whatever order the tasks end in."""
+    task_of(env_id)
     for spec in policies:
-        policy, name, env_kwargs = resolve_policy(spec, env_id)
-        result = harness.run_policy(policy, name, {"task": task, **env_kwargs}, seeds,
-                                    max_cycles)  # fmt: skip
+        check_policy(spec)
+    tasks = [(spec, env_id, chunk, max_cycles) for spec in policies for chunk in chunks(seeds)]
+    parts = run_tasks(policy_task, tasks, on, desc="benchmark")
+    per_chunk = len(chunks(seeds))
+    episodes, rows = [], []
+    for k in range(len(policies)):
+        result = [e for part in parts[k * per_chunk : (k + 1) * per_chunk] for e in part]
         episodes += result
         rows.append(harness.summarise(result, max_cycles))
     rows.sort(key=lambda r: -r["_return"])
@@ -72,18 +101,45 @@ def run_benchmark(env_id: str, policies: list[str], seeds: list[int], max_cycles
 
 
 def cmd_benchmark(args: argparse.Namespace) -> int:
-    policies = args.policies or list(SCHEDULES)
+    policies = [p for spec in args.policies or available_schedules(args.env)
+                for p in mpc_specs(spec, args, both=True)]  # fmt: skip
     seeds = harness.evaluation_seeds(args.seeds)
+    on = backend.from_args(args)
+    if on.kind == "ray":
+        backend.connect(on)  # a bad --address fails before any file is written
     out = Path(args.out or Path("runs") / "benchmark" / args.env.split("/")[-1])
-    rows, written = run_benchmark(args.env, policies, seeds, args.max_cycles, out)
+    rows, written = run_benchmark(args.env, policies, seeds, args.max_cycles, out,
+                                  on)  # fmt: skip
     print(harness.markdown_table(rows))
     print(f"wrote {', '.join(str(p) for p in written)}")
     return 0
 
 
+def mpc_specs(spec: str, args: argparse.Namespace, both: bool) -> list[str]:
+    """A bare ``mpc`` -> ``mpc:STREAM:K:H`` from the flags (both streams when ``both`` and
+    no --mpc-stream is given); any other spec as it is."""
+    if spec != "mpc":
+        return [spec]
+    if args.mpc_stream:
+        streams = [args.mpc_stream]
+    else:
+        streams = list(STREAMS) if both else [STREAMS[0]]
+    return [f"mpc:{s}:{args.mpc_k}:{args.mpc_h}" for s in streams]
+
+
+def add_mpc_options(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--mpc-k", type=int, default=32, help="mpc: candidates per decision")
+    parser.add_argument("--mpc-h", type=int, default=10, help="mpc: horizon, cycles")
+    parser.add_argument("--mpc-stream", choices=STREAMS,
+                        help="mpc: forks copy the random stream (clairvoyant: an oracle) or "
+                             "draw fresh ones (default: clairvoyant for evaluate, both for "
+                             "benchmark)")  # fmt: skip
+
+
 def cmd_evaluate(args: argparse.Namespace) -> int:
     seeds = parse_seeds(args.seeds, args.episodes)
-    policy, name, env_kwargs = resolve_policy(args.policy, args.env)
+    (spec,) = mpc_specs(args.policy, args, both=False)
+    policy, name, env_kwargs = resolve_policy(spec, args.env)
     episodes = harness.run_policy(policy, name, {"task": task_of(args.env), **env_kwargs},
                                   seeds, args.max_cycles)  # fmt: skip
     row = harness.summarise(episodes, args.max_cycles)
@@ -113,6 +169,20 @@ def cmd_train(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_sweep(args: argparse.Namespace) -> int:
+    from agents import sweep
+
+    cfg = sweep.load_sweep(args.config)
+    on = backend.from_args(args)
+    if on.kind == "ray":
+        backend.connect(on)  # a bad --address fails before any file is written
+    out = Path(args.out or Path("runs") / "sweeps" / cfg.name)
+    result, written = sweep.run_sweep(cfg, out, on, args.schedules_file)
+    print((out / "summary.md").read_text())
+    print(f"wrote {', '.join(str(p) for p in written)}")
+    return 0
+
+
 def add_commands(sub: argparse._SubParsersAction) -> None:
     """Add train / evaluate / benchmark to the ``seg-env`` parser."""
     env_help = f"env id, one of {list(ENV_IDS)}"
@@ -125,12 +195,14 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     train.add_argument("--out", help="output folder (default runs/ppo_<env>_s<seed>)")
     train.set_defaults(run=cmd_train)
     evaluate = sub.add_parser("evaluate", help="episode statistics of a model or a schedule")
-    evaluate.add_argument("policy", help="a schedule name or a trained model / run folder")
+    evaluate.add_argument("policy", help="a schedule name, mpc, or a trained model / run "
+                          "folder")  # fmt: skip
     evaluate.add_argument("--env", default=ENV_IDS[0], help=env_help)
     evaluate.add_argument("--episodes", type=int, default=8)
     evaluate.add_argument("--seeds", help="seed set: 'a-b' or '1,2,3' (default: evaluation set)")
     evaluate.add_argument("--max-cycles", type=int, default=200)
     evaluate.add_argument("--out")
+    add_mpc_options(evaluate)
     evaluate.set_defaults(run=cmd_evaluate)
     bench = sub.add_parser("benchmark", help="compare policies on the fixed evaluation seeds")
     bench.add_argument("--env", default=ENV_IDS[0], help=env_help)
@@ -139,4 +211,14 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     bench.add_argument("--seeds", type=int, default=8, help="size of the evaluation seed set")
     bench.add_argument("--max-cycles", type=int, default=200)
     bench.add_argument("--out")
+    add_mpc_options(bench)
+    backend.add_options(bench)
     bench.set_defaults(run=cmd_benchmark)
+    sweep = sub.add_parser("sweep", help="search a schedule family's parameters (Optuna or "
+                           "Ray Tune) for the best fixed schedule")  # fmt: skip
+    sweep.add_argument("config", help="a sweep file (configs/sweeps/*.yaml)")
+    sweep.add_argument("--out", help="output folder (default runs/sweeps/<name>)")
+    sweep.add_argument("--schedules-file", help="where the best schedule is written (default "
+                       "configs/agents/tuned_schedules.yaml)")  # fmt: skip
+    backend.add_options(sweep)
+    sweep.set_defaults(run=cmd_sweep)

@@ -68,8 +68,11 @@ def run_policy(policy: Any, name: str, env_kwargs: dict, seeds: list[int],
     state = None
     starts = np.ones(n, bool)
     while live.any():
-        actions, state = policy.predict(obs, state=state, episode_start=starts,
-                                        deterministic=True)  # fmt: skip
+        if hasattr(policy, "plan"):  # a planner (agents.mpc) reads the envs' exact states
+            actions = policy.plan(venv, live)
+        else:
+            actions, state = policy.predict(obs, state=state, episode_start=starts,
+                                            deterministic=True)  # fmt: skip
         starts = np.zeros(n, bool)
         obs, rewards, terminated, truncated, info = venv.step(actions)
         for i in np.flatnonzero(live):
@@ -83,6 +86,8 @@ def run_policy(policy: Any, name: str, env_kwargs: dict, seeds: list[int],
                 t_all[i] = int(cycles[i])
         live &= ~(terminated | truncated)
     venv.close()
+    if hasattr(policy, "close"):
+        policy.close()
     return [Episode(name, seeds[i], float(returns[i]), int(cycles[i]), float(final_s[i]),
                     t_all[i], float(energy[i]), traces[i]) for i in range(n)]  # fmt: skip
 

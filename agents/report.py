@@ -14,7 +14,7 @@ from pathlib import Path
 
 from agents import harness, ppo
 from agents.cli import run_benchmark
-from agents.schedules import SCHEDULES
+from agents.schedules import available_schedules
 from seg_env import ENV_IDS
 from seg_env.task import describe_reward, task_params
 
@@ -35,7 +35,8 @@ def main() -> None:
         run = Path("runs") / f"ppo_{name}_s0"
         trained = ppo.train(env_id, run, timesteps=args.timesteps, seed=0, progress=False)
         bench = Path("runs") / "benchmark" / name
-        rows, _ = run_benchmark(env_id, [*SCHEDULES, str(run)], seeds, args.max_cycles, bench)
+        policies = [*available_schedules(env_id), str(run)]
+        rows, _ = run_benchmark(env_id, policies, seeds, args.max_cycles, bench)
         images = Path(args.out).parent / "images"
         images.mkdir(parents=True, exist_ok=True)
         for plot in ("s_vs_cycle.png", "returns.png"):

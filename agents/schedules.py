@@ -183,12 +183,54 @@ def schedule_params(path: Path = CONFIG) -> dict[str, dict]:
     return data
 
 
+#: Schedules found by ``seg-env sweep``: each entry names its ``family`` (a schedule above),
+#: its ``params`` and the ``env`` it was tuned for; ``seg-env evaluate`` and ``benchmark`` (and
+#: so ``make baselines``) take them by name.
+TUNED = CONFIG.parent / "tuned_schedules.yaml"
+TUNED_KEYS = ("family", "params", "env", "sweep", "tuning_score", "rescore")
+
+
+def tuned_schedules(path: Path | None = None) -> dict[str, dict]:
+    """The entries of the tuned-schedules file (default :data:`TUNED`; none when it does not
+    exist)."""
+    path = Path(path or TUNED)
+    if not path.exists():
+        return {}
+    data = yaml.safe_load(path.read_text()) or {}
+    for name, entry in data.items():
+        if not isinstance(entry, dict):
+            raise ValueError(f"{path}: {name}: got {entry!r}, expected a mapping")
+        unknown = set(entry) - set(TUNED_KEYS)
+        if unknown:
+            raise ValueError(f"{path}: {name}.{sorted(unknown)[0]}: unknown key, expected one "
+                             f"of {list(TUNED_KEYS)}")  # fmt: skip
+        if entry.get("family") not in SCHEDULES or name in SCHEDULES:
+            raise ValueError(f"{path}: {name}.family: got {entry.get('family')!r}, expected "
+                             f"one of {list(SCHEDULES)} (and a name of its own)")  # fmt: skip
+    return data
+
+
+def available_schedules(env_id: str | None = None) -> list[str]:
+    """The built-in schedules, then the tuned ones (those tuned for ``env_id`` when given)."""
+    tuned = [n for n, e in tuned_schedules().items() if env_id is None or e.get("env") == env_id]
+    return [*SCHEDULES, *tuned]
+
+
 def make_schedule(name: str, env: Any, **overrides: Any) -> Schedule:
     """The schedule ``name`` for ``env`` (a Gymnasium env or vector env; its unwrapped env
-    gives ``n_zones``, ``max_lift`` and ``action_mode``), with its configured parameters."""
-    if name not in SCHEDULES:
-        raise ValueError(f"schedule: got {name!r}, expected one of {list(SCHEDULES)}")
+    gives ``n_zones``, ``max_lift`` and ``action_mode``), with its configured parameters: a
+    built-in one (``configs/agents/schedules.yaml``) or a tuned one (:data:`TUNED`)."""
+    tuned = tuned_schedules() if name not in SCHEDULES else {}
+    if name not in SCHEDULES and name not in tuned:
+        raise ValueError(f"schedule: got {name!r}, expected one of {available_schedules()}")
     base = env.unwrapped  # the single and the native vector env have the same attributes
-    cls, key = SCHEDULES[name]
-    params = {**schedule_params().get(key, {}), **overrides}
-    return cls(base.n_zones, base.max_lift, base.action_mode, **params)
+    if name in tuned:
+        cls, key = SCHEDULES[tuned[name]["family"]]
+        params = {**schedule_params().get(key, {}), **tuned[name].get("params", {}),
+                  **overrides}  # fmt: skip
+    else:
+        cls, key = SCHEDULES[name]
+        params = {**schedule_params().get(key, {}), **overrides}
+    schedule = cls(base.n_zones, base.max_lift, base.action_mode, **params)
+    schedule.name = name
+    return schedule

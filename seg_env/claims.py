@@ -14,15 +14,23 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 
 import numpy as np
 
 from seg_env import metrics
+from seg_env.backend import map_seeds
 from seg_env.controls import centre_and_wall
 from seg_env.engine import Simulation
 from seg_env.repose import with_shape
-from seg_env.reproduce import count_censored, fig12_heights, median_value, t_all_times
+from seg_env.reproduce import (
+    count_censored,
+    fig12_final_heights,
+    fig12_heights,
+    median_value,
+    t_all_times,
+)
 from seg_env.scenario import Scenario, load_scenario
 from seg_env.seeds import CALIBRATION_SEEDS, first_test_seeds
 
@@ -107,7 +115,7 @@ def tapped(scenario: Scenario, seed: int, cycles: int = CYCLES) -> TappedRun:
 
 
 def runs_of(scenario: Scenario, seeds: range, cycles: int = CYCLES) -> list[TappedRun]:
-    return [tapped(scenario, s, cycles) for s in seeds]
+    return map_seeds(partial(tapped, scenario, cycles=cycles), seeds)
 
 
 def mean_se(values: list[float] | np.ndarray) -> tuple[float, float]:
@@ -185,7 +193,7 @@ def run_claims(seeds: int = CLAIM_SEEDS, cycles: int = CYCLES) -> Claims:
     fig15 = runs_of(load_scenario("fig15_large"), chosen, cycles)
     fig16 = {(name, h): t_all_times(load_scenario(name).with_profile(amplitude=h), chosen, cycles)
              for name in ("fig14_medium", "fig15_large") for h in AMPLITUDES}  # fmt: skip
-    z = [fig12_heights(s, (0, cycles))[0] for s in chosen]
+    z = [h for h, _ in map_seeds(partial(fig12_heights, checkpoints=(0, cycles)), chosen)]
     fig12 = (np.concatenate([h[0] for h in z]), np.concatenate([h[cycles] for h in z]))
     return Claims(chosen, cycles, shapes, fig15, fig16, fig12)
 
@@ -333,7 +341,7 @@ def sensitivity_row(parameter: str, value: float | str, seeds: range = SENSITIVI
     change = {parameter: value}
     r14 = runs_of(load_scenario("fig14_medium").with_dynamics(**change), seeds, cycles)
     r15 = runs_of(load_scenario("fig15_large").with_dynamics(**change), seeds, cycles)
-    z = np.concatenate([fig12_heights(s, (cycles,), **change)[0][cycles] for s in seeds])
+    z = fig12_final_heights(seeds, cycles, **change)
     return Sensitivity(
         parameter, value,
         median_value([r.t_all for r in r14]), median_value([r.t_all for r in r15]),

@@ -7,7 +7,7 @@ import os
 import sys
 from pathlib import Path
 
-from seg_env import __version__
+from seg_env import __version__, backend
 from seg_env.scenario import FrictionProfile, Scenario, available_scenarios, load_scenario
 
 DEFAULT_SCENARIO = "fig14_medium"
@@ -58,9 +58,13 @@ def _reproduce(args: argparse.Namespace) -> int:
     figures = list(reproduce.FIGURES) if args.figure == "all" else [args.figure]
     if args.seeds < 1 or args.max_cycles < 1:
         raise ValueError("--seeds and --max-cycles: expected positive integers")
-    path = reproduce.reproduce(
-        figures, args.seeds, args.max_cycles, Path(args.out), seed_set=args.seed_set
-    )
+    on = backend.from_args(args)
+    if on.kind == "ray":
+        backend.connect(on)  # a bad --address fails before any file is written
+    with backend.use(on):
+        path = reproduce.reproduce(
+            figures, args.seeds, args.max_cycles, Path(args.out), seed_set=args.seed_set
+        )
     print(f"wrote {path}")
     return 0
 
@@ -111,6 +115,7 @@ def build_parser() -> argparse.ArgumentParser:
                      help="the figures' seeds (default test: seg_env.seeds)")  # fmt: skip
     rep.add_argument("--max-cycles", type=int, default=200, help="cycle cap (censoring)")
     rep.add_argument("--out", default="docs", help="folder of reproduction.md (default docs)")
+    backend.add_options(rep)
     rep.set_defaults(run=_reproduce)
     cross = sub.add_parser("crosscheck", help="the CA beside a DEM reference (needs seg_env[dem])")
     cross.add_argument("figure", nargs="?", default="all",

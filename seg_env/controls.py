@@ -20,10 +20,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, fields
+from functools import partial
 
 import numpy as np
 
 from seg_env import metrics
+from seg_env.backend import map_seeds
 from seg_env.engine import Simulation
 from seg_env.scenario import Scenario, load_scenario
 
@@ -126,7 +128,7 @@ def control_summary(
 ) -> ControlSummary:
     """:func:`control_run` over ``seeds``, summarised."""
     scenario = load_scenario(scenario)
-    runs = [control_run(scenario, amplitude, s, cycles) for s in seeds]
+    runs = map_seeds(partial(control_run, scenario, amplitude, cycles=cycles), seeds)
     return summarise(scenario.name, amplitude, runs)
 
 

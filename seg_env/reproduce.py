@@ -12,12 +12,14 @@ from __future__ import annotations
 
 import statistics
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from seg_env import metrics, render, repose
+from seg_env.backend import map_seeds
 from seg_env.codes import SPECIES_VOID
 from seg_env.controls import (
     CONTROL_AMPLITUDES,
@@ -92,7 +94,8 @@ def run_until(scenario: Scenario, seed: int, cycles: int, stop_at_t_all: bool) -
 
 def t_all_times(scenario: Scenario, seeds: range, cycles: int) -> list[int | None]:
     """T_all of each seed's run, stopped there (None: not reached by ``cycles``)."""
-    return [run_until(scenario, s, cycles, stop_at_t_all=True).t_all for s in seeds]
+    runs = map_seeds(partial(run_until, scenario, cycles=cycles, stop_at_t_all=True), seeds)
+    return [r.t_all for r in runs]
 
 
 def count_censored(times: list[int | None]) -> int:
@@ -212,6 +215,12 @@ def fig12_heights(
     return heights, sim.snapshot()
 
 
+def fig12_final_heights(seeds: range, cycles: int, **dynamics: float | str) -> np.ndarray:
+    """:func:`fig12_heights` after ``cycles`` cycles, every seed's intruders in one array."""
+    runs = map_seeds(partial(fig12_heights, checkpoints=(cycles,), **dynamics), seeds)
+    return np.concatenate([heights[cycles] for heights, _ in runs])
+
+
 def fig12(seeds: range, cycles: int, images: Path) -> str:
     import matplotlib
 
@@ -219,12 +228,9 @@ def fig12(seeds: range, cycles: int, images: Path) -> str:
     import matplotlib.pyplot as plt
 
     checkpoints = tuple(sorted({0, cycles // 8, cycles // 4, cycles // 2, cycles}))
-    runs = []
-    for seed in seeds:
-        heights, final = fig12_heights(seed, checkpoints)
-        runs.append(heights)
-        if seed == seeds[0]:
-            picture = save_frame(final, images / "fig12_final.png")
+    results = map_seeds(partial(fig12_heights, checkpoints=checkpoints), seeds)
+    runs = [heights for heights, _ in results]
+    picture = save_frame(results[0][1], images / "fig12_final.png")
     lines = ["## Fig 12: no wall friction (uniform h = 4)", "",
              "Paper: the medium particles split into a group that rises to the surface and a "
              "group that stays at the bottom.", "",
@@ -263,11 +269,11 @@ def fig12(seeds: range, cycles: int, images: Path) -> str:
 
 def fig14_15(name: str, figure: str, seeds: range, cycles: int, images: Path) -> tuple[str, list]:
     scenario = calibrated(name)
-    runs = [run_until(scenario, s, cycles, stop_at_t_all=False) for s in seeds]
+    runs = map_seeds(partial(run_until, scenario, cycles=cycles, stop_at_t_all=False), seeds)
     h = int(scenario.container.profile.amplitude)
     flat = {
-        a: [run_until(scenario.with_profile(shape="uniform", amplitude=a), s, cycles, False)
-            for s in seeds]
+        a: map_seeds(partial(run_until, scenario.with_profile(shape="uniform", amplitude=a),
+                             cycles=cycles, stop_at_t_all=False), seeds)
         for a in sorted({h, UNIFORM_AMPLITUDE})
     }  # fmt: skip
     picture = save_frame(runs[0].final, images / f"{figure}_final.png")
@@ -389,7 +395,7 @@ def calibration(seeds: range, cycles: int) -> str:
             sc = calibrated(scenario_name, **dynamics)
             times = t_all_times(sc, seeds, cycles)
             cells.append(f"{median_censored(times, cycles)} ({count_censored(times)} censored)")
-        z = np.concatenate([fig12_heights(s, (cycles,), **dynamics)[0][cycles] for s in seeds])
+        z = fig12_final_heights(seeds, cycles, **dynamics)
         heap, roll = roll_probe(seeds, **dynamics)
         split = "yes" if two_groups(z) else "no"
         lines.append(f"| {label} | {cells[0]} | {cells[1]} | {np.mean(z < 0.2):.0%} | "

@@ -90,6 +90,11 @@ class VibratoryBedVectorEnv(TaskAttributes, VectorEnv):
         self._elapsed = np.zeros(num_envs, np.int64)
         self._autoreset = np.zeros(num_envs, bool)
 
+    @property
+    def elapsed_steps(self) -> np.ndarray:
+        """Each env's steps since its last reset or fork (a copy)."""
+        return self._elapsed.copy()
+
     # ------------------------------------------------------------------ resets
 
     def _np_random(self, i: int, seed: int | None) -> np.random.Generator:

@@ -1,0 +1,71 @@
+"""The Ray backend against the local one (`make bench`), measured in one run.
+
+A 64-task benchmark: each task is the `uniform` schedule on 8 seeds of VibratoryMixing-v1 in
+one native vector env, 200 cycles (8 lattices x 200 cycles), one thread per task. It runs on
+the local backend (this process), then on a local Ray instance (loopback only) with 1 and
+with 2 workers. Each instance's start-up (ray.init, then one small task per worker: the
+workers' imports and numba's cache) is timed apart from the 64 tasks. Ray's steady-state
+overhead per task is its extra worker-seconds per task against the local run:
+``(workers * wall_ray - wall_local) / 64``, and the target is under 10 % of a local task.
+The files of each run must equal the local run's.
+"""
+
+from __future__ import annotations
+
+import argparse
+import filecmp
+import tempfile
+import time
+from pathlib import Path
+
+from agents.cli import policy_task, run_benchmark
+from seg_env import backend
+from seg_env.backend import Backend, run_tasks
+
+ENV_ID = "seg_env/VibratoryMixing-v1"
+TARGET_OVERHEAD = 0.10  # of a task's local time
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--tasks", type=int, default=64)
+    parser.add_argument("--cycles", type=int, default=200)
+    args = parser.parse_args()
+    seeds = list(range(10_000, 10_000 + 8 * args.tasks))
+    out = Path(tempfile.mkdtemp(prefix="seg_env_bench_ray_"))
+    policy_task("uniform", ENV_ID, seeds[:2], 2)  # warm this process too (imports, kernels)
+    t0 = time.perf_counter()
+    run_benchmark(ENV_ID, ["uniform"], seeds, args.cycles, out / "local")
+    local = time.perf_counter() - t0
+    per_task = local / args.tasks
+    print(f"Ray against the local backend: {args.tasks} tasks of 8 lattices x {args.cycles} "
+          f"cycles ({ENV_ID}), one thread per task, measured in one run\n")  # fmt: skip
+    print("| backend | start-up (s) | wall (s) | tasks/s | overhead per task (ms) "
+          "| overhead / local task | same files |")  # fmt: skip
+    print("| --- | ---: | ---: | ---: | ---: | ---: | --- |")
+    print(f"| local | — | {local:.1f} | {args.tasks / local:.2f} | — | — | — |")
+    worst = 0.0
+    for workers in (1, 2):
+        on = Backend("ray", num_cpus=workers)
+        t0 = time.perf_counter()
+        backend.connect(on)
+        run_tasks(policy_task, [("uniform", ENV_ID, seeds[:2], 2)] * (2 * workers), on)
+        start_up = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        run_benchmark(ENV_ID, ["uniform"], seeds, args.cycles, out / f"ray{workers}", on)
+        wall = time.perf_counter() - t0
+        backend.shutdown()
+        overhead = (workers * wall - local) / args.tasks
+        worst = max(worst, overhead / per_task)
+        same = filecmp.cmp(out / "local" / "episodes.csv", out / f"ray{workers}" / "episodes.csv",
+                           shallow=False)  # fmt: skip
+        print(f"| ray, {workers} worker{'s' if workers > 1 else ''} | {start_up:.1f} | "
+              f"{wall:.1f} | {args.tasks / wall:.2f} | {overhead * 1000:+.0f} | "
+              f"{overhead / per_task:+.1%} | {'yes' if same else 'NO'} |")  # fmt: skip
+    verdict = "met" if worst < TARGET_OVERHEAD else "NOT met"
+    print(f"\nlocal task: {per_task * 1000:.0f} ms; steady-state overhead under "
+          f"{TARGET_OVERHEAD:.0%} of it: {verdict} (worst {worst:+.1%})")  # fmt: skip
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,68 @@
+"""`seg-env sweep` with the local backend (Optuna), and the tuned-schedules file it writes.
+The Ray Tune sweep is in tests/test_ray.py."""
+
+from __future__ import annotations
+
+import pytest
+
+from agents import schedules
+from agents.schedules import available_schedules, make_schedule, tuned_schedules
+from agents.sweep import load_sweep, run_sweep
+from seg_env.env import VibratoryBedEnv
+
+MIXING = "seg_env/VibratoryMixing-v1"
+
+
+def config(**changes):
+    data = {
+        "name": "inverse_local", "env": MIXING, "schedule": "inverse",
+        "params": {"wall": {"low": 0.0, "high": 5.0}, "centre": {"low": 0.0, "high": 5.0}},
+        "start": {"wall": 5.0, "centre": 0.0}, "trials": 4,
+        "tuning_seeds": {"first": 20_000, "count": 4},
+        "rescore_seeds": {"first": 30_000, "count": 4}, "max_cycles": 10,
+    }  # fmt: skip
+    data.update(changes)
+    return data
+
+
+def test_a_local_sweep_writes_its_files_and_an_entry_evaluate_can_run(tmp_path, monkeypatch):
+    tuned = tmp_path / "tuned.yaml"
+    result, written = run_sweep(load_sweep(config()), tmp_path / "out", schedules_file=tuned)
+    assert [p.name for p in written] == ["trials.csv", "summary.md", "score.png", "tuned.yaml"]
+    assert result.trials[0] == ({"wall": 5.0, "centre": 0.0}, result.trials[0][1])
+    assert result.best_tuning == max(s for _, s in result.trials)
+    assert len((tmp_path / "out" / "trials.csv").read_text().splitlines()) == 1 + 4
+    monkeypatch.setattr(schedules, "TUNED", tuned)
+    assert tuned_schedules()["inverse_local"]["params"] == {
+        k: round(v, 4) for k, v in result.best.items()
+    }
+    assert "inverse_local" in available_schedules(MIXING)
+    assert "inverse_local" not in available_schedules("seg_env/VibratorySeparation-v1")
+    policy = make_schedule("inverse_local", VibratoryBedEnv(task="mixing"))
+    assert policy.profile[0] == pytest.approx(round(result.best["wall"], 4))
+
+
+@pytest.mark.parametrize(
+    ("change", "field"),
+    [
+        ({"trails": 3}, "trails"),
+        ({"schedule": "zigzag"}, "schedule"),
+        ({"env": "CartPole-v1"}, "env"),
+        ({"params": {"wall": {"low": 5.0, "high": 1.0}}}, "params.wall"),
+        ({"start": {"wall": 9.0, "centre": 0.0}}, "start.wall"),
+        ({"tuning_seeds": {"first": 10_000, "count": 8}}, "tuning_seeds"),
+        ({"rescore_seeds": {"first": 20_002, "count": 8}}, "rescore_seeds"),
+        ({"params": {"lift": {"low": 0.0, "high": 5.0}}, "start": {"lift": 1.0}}, "params"),
+        ({"name": "uniform"}, "name"),
+    ],
+)
+def test_a_bad_sweep_config_names_the_field(change, field):
+    with pytest.raises(ValueError, match=f"{field}: got"):
+        load_sweep(config(**change))
+
+
+def test_a_bad_tuned_entry_names_its_key(tmp_path):
+    path = tmp_path / "tuned.yaml"
+    path.write_text("x:\n  family: inverse\n  parms: {wall: 1}\n")
+    with pytest.raises(ValueError, match="x.parms"):
+        tuned_schedules(path)

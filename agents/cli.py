@@ -33,6 +33,7 @@ def resolve_policy(spec: str, env_id: str) -> tuple[Any, str, dict]:
     if planner is not None:
         policy = MPC(task_of(env_id), **planner)
         return policy, policy.name, {}
+    spec = str(shipped_folder(spec))
     check_policy(spec)
     path = Path(spec)
     folder = path if path.is_dir() else path.parent
@@ -56,17 +57,25 @@ def parse_seeds(text: str | None, episodes: int) -> list[int]:
         raise ValueError(f"--seeds: got {text!r}, expected 'a-b' or a comma list") from None
 
 
+def shipped_folder(spec: str) -> str | Path:
+    """A shipped model's name (agents/models/) -> its folder; anything else as it is."""
+    from agents.ppo import shipped_models
+
+    return shipped_models().get(spec, spec)
+
+
 def check_policy(spec: str) -> None:
-    """A ``ValueError`` unless ``spec`` names a schedule or a trained model (nothing loaded)."""
-    path = Path(spec)
+    """A ``ValueError`` unless ``spec`` names a schedule, mpc, a shipped model or a trained
+    model (nothing loaded)."""
+    path = Path(shipped_folder(spec))
     folder = path if path.is_dir() else path.parent
     if parse_spec(spec) is not None:
         return
     known = available_schedules()
     if spec not in known and not (folder / "model.zip").exists() and not path.is_file():
         raise ValueError(
-            f"policy: got {spec!r}, expected a schedule ({', '.join(known)}), mpc[:STREAM:K:H] "
-            "or a trained model (a run folder or model.zip)"
+            f"policy: got {spec!r}, expected a schedule ({', '.join(known)}), mpc[:STREAM:K:H], "
+            "a shipped model (agents/models/) or a trained model (a run folder or model.zip)"
         )
 
 
@@ -94,6 +103,7 @@ def run_benchmark(env_id: str, policies: list[str], seeds: list[int], max_cycles
         episodes += result
         rows.append(harness.summarise(result, max_cycles))
     rows.sort(key=lambda r: -r["_return"])
+    harness.add_gaps(rows)
     title = (
         f"{env_id}: {len(seeds)} evaluation seeds ({seeds[0]}..{seeds[-1]}), {max_cycles} cycles"
     )
@@ -208,7 +218,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     bench.add_argument("--env", default=ENV_IDS[0], help=env_help)
     bench.add_argument("--policies", nargs="*", help="schedules and/or models (default: all "
                        "schedules)")  # fmt: skip
-    bench.add_argument("--seeds", type=int, default=8, help="size of the evaluation seed set")
+    bench.add_argument("--seeds", type=int, default=32, help="size of the evaluation seed set")
     bench.add_argument("--max-cycles", type=int, default=200)
     bench.add_argument("--out")
     add_mpc_options(bench)
@@ -219,6 +229,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     sweep.add_argument("config", help="a sweep file (configs/sweeps/*.yaml)")
     sweep.add_argument("--out", help="output folder (default runs/sweeps/<name>)")
     sweep.add_argument("--schedules-file", help="where the best schedule is written (default "
-                       "configs/agents/tuned_schedules.yaml)")  # fmt: skip
+                       "configs/agents/tuned_schedules.yaml, the file evaluate, benchmark "
+                       "and make baselines read)")  # fmt: skip
     backend.add_options(sweep)
     sweep.set_defaults(run=cmd_sweep)

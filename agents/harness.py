@@ -57,6 +57,8 @@ def run_policy(policy: Any, name: str, env_kwargs: dict, seeds: list[int],
     venv = VibratoryBedVectorEnv(num_envs=len(seeds), max_episode_steps=max_cycles,
                                  **env_kwargs)  # fmt: skip
     obs, info = venv.reset(seed=seeds)
+    if hasattr(policy, "seed_episodes"):  # a policy with randomness of its own, per episode
+        policy.seed_episodes(list(seeds))
     n = len(seeds)
     live = np.ones(n, bool)
     returns = np.zeros(n)
@@ -92,9 +94,30 @@ def run_policy(policy: Any, name: str, env_kwargs: dict, seeds: list[int],
                     t_all[i], float(energy[i]), traces[i]) for i in range(n)]  # fmt: skip
 
 
+def iqm(values: list[float]) -> float:
+    """The interquartile mean: the mean of the middle half (25 % trimmed from each end)."""
+    from scipy.stats import trim_mean
+
+    return float(trim_mean(np.asarray(values, float), 0.25))
+
+
+def read_episodes(path: Path) -> list[Episode]:
+    """The episodes of an ``episodes.csv`` (without their S traces)."""
+    out = []
+    with open(path, newline="") as handle:
+        for row in csv.DictReader(handle):
+            out.append(Episode(row["policy"], int(row["seed"]), float(row["episode_return"]),
+                               int(row["cycles"]), float(row["final_abs_s"]),
+                               int(row["t_all"]) if row["t_all"] else None,
+                               float(row["energy"])))  # fmt: skip
+    return out
+
+
 def summarise(episodes: list[Episode], max_cycles: int) -> dict[str, Any]:
-    """Mean ± 95 % CI of the return, final |S|, T_all (censored runs counted) and energy."""
-    ret, ret_ci = ci95([e.episode_return for e in episodes])
+    """Mean ± 95 % CI, median and interquartile mean of the return; mean ± CI of the final
+    |S|; median T_all (censored runs counted); energy."""
+    returns = [e.episode_return for e in episodes]
+    ret, ret_ci = ci95(returns)
     s, s_ci = ci95([e.final_abs_s for e in episodes])
     en, en_ci = ci95([e.energy for e in episodes])
     reached = [e.t_all for e in episodes if e.t_all is not None]
@@ -110,12 +133,30 @@ def summarise(episodes: list[Episode], max_cycles: int) -> dict[str, Any]:
     return {
         "policy": episodes[0].policy,
         "return": f"{ret:.2f} ± {ret_ci:.2f}",
+        "median": f"{float(np.median(returns)):.2f}",
+        "IQM": f"{iqm(returns):.2f}",
         "final |S|": f"{s:.3f} ± {s_ci:.3f}",
         "median T_all": t_all,
         "censored": f"{censored}/{len(episodes)}",
         "energy (rows)": f"{en:.0f} ± {en_ci:.0f}",
         "_return": ret,
     }
+
+
+ORACLE = "mpc:clairvoyant"  # the upper reference of the optimality gap (a prefix of its name)
+
+
+def add_gaps(rows: list[dict[str, Any]]) -> bool:
+    """Each row's optimality gap, ``(return - random) / (oracle - random)`` of mean returns,
+    against the clairvoyant mpc (1: as good as it; above 1 is possible and shown as it is);
+    False, and nothing added, when the rows lack ``random`` or the oracle."""
+    low = next((r["_return"] for r in rows if r["policy"] == "random"), None)
+    top = next((r["_return"] for r in rows if r["policy"].startswith(ORACLE)), None)
+    if low is None or top is None or top == low:
+        return False
+    for r in rows:
+        r["gap"] = f"{(r['_return'] - low) / (top - low):.2f}"
+    return True
 
 
 def markdown_table(rows: list[dict[str, Any]]) -> str:
@@ -178,4 +219,18 @@ def plot_results(episodes: list[Episode], rows: list[dict], out: Path, title: st
     r_path = out / "returns.png"
     fig.savefig(r_path, dpi=110)
     plt.close(fig)
-    return [s_path, r_path]
+    fig, ax = plt.subplots(figsize=(7, 4))
+    data = [[e.episode_return for e in episodes if e.policy == name] for name in policies]
+    ax.boxplot(data, positions=range(len(policies)), widths=0.6, showfliers=False)
+    jitter = np.random.default_rng(0)  # only the dots' horizontal spread
+    for k, values in enumerate(data):
+        ax.scatter(k + jitter.uniform(-0.18, 0.18, len(values)), values, s=8, alpha=0.6,
+                   color=colours[k])  # fmt: skip
+    ax.set_xticks(range(len(policies)), policies, rotation=30, ha="right", fontsize=8)
+    ax.set_ylabel("episode return (box: quartiles; dots: seeds)")
+    ax.set_title(title, fontsize=9)
+    fig.tight_layout()
+    d_path = out / "returns_distribution.png"
+    fig.savefig(d_path, dpi=110)
+    plt.close(fig)
+    return [s_path, r_path, d_path]

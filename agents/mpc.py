@@ -58,6 +58,8 @@ class MPC:
         self.env_kwargs = dict(env_kwargs or {})
         self.name = f"mpc:{stream}:K{k}:H{horizon}"
         self._planner = None
+        self._bank: np.ndarray | None = None
+        self.predicted: dict[int, float] = {}
         self._last: np.ndarray | None = None
 
     # ------------------------------------------------------------------ candidates
@@ -113,7 +115,9 @@ class MPC:
         if self._last is None or self._last.shape[0] != n:
             self._last = np.zeros((n, base.n_zones), np.float32)
         planner = self.planner(venv, rows.size)
-        bank = self.bank(venv)
+        if self._bank is None:
+            self._bank = self.bank(venv)
+        bank = self._bank
         cand = np.zeros((rows.size * self.k, base.n_zones), np.float32)
         elapsed = np.zeros(rows.size * self.k)
         for j, i in enumerate(rows):
@@ -131,11 +135,13 @@ class MPC:
             alive &= ~terminated
         limit = venv.max_episode_steps or base.horizon
         left = np.maximum(limit - elapsed - self.horizon, 0.0)
-        total += np.where(alive, self.value(planner.beds.summary, left), 0.0)
-        best = total.reshape(rows.size, self.k).argmax(axis=1)
-        for j, i in enumerate(rows):
-            actions[i] = cand[j * self.k + best[j]]
+        score = total + np.where(alive, self.value(planner.beds.summary, left), 0.0)
+        best = score.reshape(rows.size, self.k).argmax(axis=1)
+        chosen = np.arange(rows.size) * self.k + best
+        actions[rows] = cand[chosen]
         self._last[rows] = actions[rows]
+        #: the chosen candidates' H-cycle returns (without the end value), by env
+        self.predicted = dict(zip(rows.tolist(), total[chosen].tolist(), strict=True))
         return actions
 
     def reset(self) -> None:

@@ -70,13 +70,18 @@ def make_vec(env_id: str, n_envs: int, env_kwargs: dict, max_episode_steps: int 
 
 def train(env_id: str, out: Path, timesteps: int | None = None, seed: int = 0,
           config: str | Path = CONFIG, progress: bool = True, eval_freq: int | None = None,
-          ) -> dict[str, Any]:  # fmt: skip
-    """Train PPO; saves ``model.zip``, ``config.yml`` (resolved, with the seed) and logs."""
+          overrides: dict[str, Any] | None = None) -> dict[str, Any]:  # fmt: skip
+    """Train PPO; saves ``model.zip``, ``config.yml`` (resolved, with the seed) and logs.
+    ``overrides`` replace keys of the config's block (``env_kwargs`` is merged)."""
     from stable_baselines3 import PPO
     from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
     from stable_baselines3.common.vec_env import VecMonitor
 
     hyper = load_hyperparams(env_id, config)
+    for key, value in (overrides or {}).items():
+        if key == "env_kwargs":
+            value = {**hyper.get("env_kwargs", {}), **value}
+        hyper[key] = value
     n_envs = int(hyper.get("n_envs", 8))
     total = int(timesteps if timesteps is not None else hyper.get("n_timesteps", 1e5))
     env_kwargs = dict(hyper.get("env_kwargs", {}))
@@ -101,6 +106,18 @@ def train(env_id: str, out: Path, timesteps: int | None = None, seed: int = 0,
                 **{k: v for k, v in hyper.items() if k != "n_timesteps"}}  # fmt: skip
     (out / "config.yml").write_text(yaml.safe_dump(resolved, sort_keys=False))
     return {"timesteps": model.num_timesteps, "seconds": seconds, "out": str(out)}
+
+
+#: The shipped baselines: one folder per model (``model.zip``, ``config.yml``, ``record.yml``),
+#: written by ``make baselines``; ``seg-env evaluate NAME`` runs them with no training.
+MODELS = Path(__file__).resolve().parent / "models"
+
+
+def shipped_models() -> dict[str, Path]:
+    """``{name: folder}`` of the shipped PPO models."""
+    if not MODELS.is_dir():
+        return {}
+    return {p.name: p for p in sorted(MODELS.iterdir()) if (p / "model.zip").is_file()}
 
 
 def load_model(path: str | Path):

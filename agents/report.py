@@ -1,105 +1,273 @@
-"""`make baselines`: train PPO on both tasks and write docs/benchmarks.md from the harness.
+"""`make baselines`: the benchmark protocol, written to docs/benchmarks.md.
 
-For each env: PPO with the zoo config (its `n_timesteps`, seed 0) into runs/ppo_<env>_s0/,
-then every fixed schedule and the trained model on the fixed evaluation seeds; the tables and
-the comparison of PPO with the best fixed schedule are written from those numbers.
+For each v1 task:
+
+1. PPO with the zoo config (`configs/agents/ppo.yml`) on 3 training seeds (0, 1, 2), into
+   runs/ppo_<env>_s<seed>/; the models are copied into `agents/models/` (the shipped
+   baselines, with the return they replay to);
+2. the PPO levers, each one change to the config, on training seed 0: the discrete action
+   head, 3x the timesteps, an entropy bonus, the `surface` observation;
+3. every schedule (the tuned ones included), every PPO model, and the mpc oracle in both
+   stream modes, on the same evaluation seeds (10000.., disjoint from every training and
+   tuning seed), as benchmark tasks of 8 seeds;
+4. the table (mean ± 95 % CI, median, IQM, optimality gap against the clairvoyant mpc), the
+   spread over the training seeds, the levers, the verdict, the plots, and the wall time.
 """
 
 from __future__ import annotations
 
 import argparse
-import csv
 import shutil
+import time
 from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
 
 from agents import harness, ppo
 from agents.cli import run_benchmark
-from agents.schedules import available_schedules
+from agents.ppo import MODELS
+from agents.schedules import SCHEDULES, available_schedules
 from seg_env import ENV_IDS
+from seg_env.backend import Backend
 from seg_env.task import describe_reward, task_params
 
-DOC = Path(__file__).resolve().parent.parent / "docs" / "benchmarks.md"
+ROOT = Path(__file__).resolve().parent.parent
+DOC = ROOT / "docs" / "benchmarks.md"
+TRAINING_SEEDS = (0, 1, 2)
+#: Each lever is one change to the zoo config, trained on seed 0.
+LEVERS: dict[str, dict[str, Any]] = {
+    "discrete": {"env_kwargs": {"action": "discrete"}},
+    "longer": {"n_timesteps": "3x"},
+    "entropy": {"ent_coef": 0.01},
+    "surface": {"env_kwargs": {"obs": "surface"}},
+}
+LEVER_TEXT = {
+    "discrete": "the discrete action head (`action: discrete`, whole rows per zone)",
+    "longer": "3× the timesteps",
+    "entropy": "an entropy bonus, `ent_coef: 0.01`",
+    "surface": "the `surface` observation (the height profile and its top species)",
+}
+MPC_K, MPC_H = 32, 10
+REPLAY_SEEDS = (10_000, 10_001, 10_002, 10_003)  # the shipped models' recorded returns
+
+
+def short(env_id: str) -> str:
+    return env_id.split("/")[-1]
+
+
+def task_word(env_id: str) -> str:
+    return "mixing" if "Mixing" in env_id else "separation"
+
+
+def model_name(env_id: str, seed: int) -> str:
+    """The shipped model's name, as `seg-env evaluate NAME` takes it."""
+    return f"ppo-{task_word(env_id)}-s{seed}"
+
+
+def returns_of(episodes: list, policy: str) -> list[float]:
+    return [e.episode_return for e in episodes if e.policy == policy]
+
+
+def train_all(env_id: str, timesteps: int | None) -> tuple[dict[int, dict], dict[str, dict]]:
+    """The 3 training seeds and the levers; ``{seed: result}``, ``{lever: result}``."""
+    base = int(timesteps or ppo.load_hyperparams(env_id).get("n_timesteps", 1e5))
+    seeds = {}
+    for seed in TRAINING_SEEDS:
+        out = ROOT / "runs" / f"ppo_{short(env_id)}_s{seed}"
+        seeds[seed] = ppo.train(env_id, out, timesteps=base, seed=seed, progress=False)
+    levers = {}
+    for lever, change in LEVERS.items():
+        change = dict(change)
+        steps = base * 3 if change.pop("n_timesteps", None) == "3x" else base
+        out = ROOT / "runs" / f"ppo_{short(env_id)}_{lever}_s0"
+        levers[lever] = ppo.train(env_id, out, timesteps=steps, seed=0, progress=False,
+                                  overrides=change)  # fmt: skip
+    return seeds, levers
+
+
+def ship(env_id: str, max_cycles: int) -> list[str]:
+    """Copy the training seeds' models into agents/models/<name>/ with their config and the
+    return each replays to on REPLAY_SEEDS (the replay test checks it)."""
+    from agents.cli import policy_task
+
+    names = []
+    for seed in TRAINING_SEEDS:
+        run = ROOT / "runs" / f"ppo_{short(env_id)}_s{seed}"
+        name = model_name(env_id, seed)
+        folder = MODELS / name
+        folder.mkdir(parents=True, exist_ok=True)
+        shutil.copy(run / "model.zip", folder / "model.zip")
+        shutil.copy(run / "config.yml", folder / "config.yml")
+        episodes = policy_task(str(folder), env_id, list(REPLAY_SEEDS), max_cycles)
+        record = {"env": env_id, "seeds": list(REPLAY_SEEDS), "max_cycles": max_cycles,
+                  "returns": [round(e.episode_return, 6) for e in episodes]}  # fmt: skip
+        (folder / "record.yml").write_text(
+            "# Written by `make baselines`: the returns this model replays to. Re-record (run "
+            "make baselines)\n# whenever the dynamics change.\n" + yaml.safe_dump(record)
+        )
+        names.append(name)
+    return names
+
+
+def section(env_id: str, seeds: list[int], max_cycles: int, on: Backend,
+            timesteps: int | None) -> tuple[str, bool, str]:  # fmt: skip
+    """One task's section of the report, and whether PPO beat the best schedule."""
+    name = short(env_id)
+    started = time.perf_counter()
+    trained, levers = train_all(env_id, timesteps)
+    train_s = time.perf_counter() - started
+    shipped = ship(env_id, max_cycles)
+    ppo_runs = [str(MODELS / n) for n in shipped]
+    lever_runs = [str(ROOT / "runs" / f"ppo_{name}_{lever}_s0") for lever in LEVERS]
+    oracle = f"mpc:clairvoyant:{MPC_K}:{MPC_H}"
+    policies = [*available_schedules(env_id), *ppo_runs, *lever_runs, oracle,
+                f"mpc:fresh:{MPC_K}:{MPC_H}"]  # fmt: skip
+    bench = ROOT / "runs" / "benchmark" / name
+    started = time.perf_counter()
+    rows, _ = run_benchmark(env_id, policies, seeds, max_cycles, bench, on)
+    bench_s = time.perf_counter() - started
+    episodes = harness.read_episodes(bench / "episodes.csv")
+    images = DOC.parent / "images"
+    images.mkdir(parents=True, exist_ok=True)
+    for plot in ("s_vs_cycle.png", "returns.png", "returns_distribution.png"):
+        shutil.copy(bench / plot, images / f"{name}_{plot}")
+    by_name = {r["policy"]: r for r in rows}
+    ppo_names = [f"ppo:{n}" for n in shipped]
+    lever_names = {lever: f"ppo:ppo_{name}_{lever}_s0" for lever in LEVERS}
+    # PPO over the training seeds
+    seed_means = [float(np.mean(returns_of(episodes, p))) for p in ppo_names]
+    pooled = [r for p in ppo_names for r in returns_of(episodes, p)]
+    pooled_mean, pooled_half = harness.ci95(pooled)
+    spread = float(np.std(seed_means, ddof=1))
+    ppo_lines = ["| training seed | shipped as | return (mean ± 95 % CI) | IQM | gap |",
+                 "| ---: | --- | --- | ---: | ---: |"]  # fmt: skip
+    for seed, p, n in zip(TRAINING_SEEDS, ppo_names, shipped, strict=True):
+        r = by_name[p]
+        ppo_lines.append(f"| {seed} | `{n}` | {r['return']} | {r['IQM']} | {r.get('gap', '—')} |")
+    ppo_lines.append(f"| all 3 | — | {pooled_mean:.2f} ± {pooled_half:.2f} "
+                     f"({len(pooled)} episodes) | {harness.iqm(pooled):.2f} | — |")  # fmt: skip
+    # the levers against the default config on the same seed
+    default = by_name[ppo_names[0]]
+    lever_lines = ["| lever (training seed 0) | timesteps | training (s) | return | IQM "
+                   "| against the default config (seed 0) |",
+                   "| --- | ---: | ---: | --- | ---: | --- |",
+                   f"| none: the zoo config | {trained[0]['timesteps']:,} | "
+                   f"{trained[0]['seconds']:.0f} | {default['return']} | {default['IQM']} "
+                   "| — |"]  # fmt: skip
+    for lever, result in levers.items():
+        r = by_name[lever_names[lever]]
+        against = compare(returns_of(episodes, lever_names[lever]),
+                          returns_of(episodes, ppo_names[0]))  # fmt: skip
+        lever_lines.append(
+            f"| {LEVER_TEXT[lever]} | {result['timesteps']:,} | {result['seconds']:.0f} | "
+            f"{r['return']} | {r['IQM']} | {against} |"
+        )
+    # the verdict: the best PPO (any seed or lever) against the best fixed schedule
+    schedules = [r for r in rows if r["policy"] in available_schedules(env_id)]
+    best_schedule = max(schedules, key=lambda r: r["_return"])
+    candidates = [*ppo_names, *lever_names.values()]
+    best_ppo = max((by_name[p] for p in candidates), key=lambda r: r["_return"])
+    b_mean, b_half = harness.ci95(returns_of(episodes, best_schedule["policy"]))
+    p_mean, p_half = harness.ci95(returns_of(episodes, best_ppo["policy"]))
+    beats = p_mean - p_half > b_mean + b_half
+    if beats:
+        verdict = (f"**PPO beats the best fixed schedule** by more than the CIs: "
+                   f"`{best_ppo['policy']}` {best_ppo['return']} against "
+                   f"`{best_schedule['policy']}` {best_schedule['return']}.")  # fmt: skip
+    else:
+        verdict = (f"**PPO does not beat the best fixed schedule by more than the CIs**: its "
+                   f"best, `{best_ppo['policy']}`, {best_ppo['return']} against "
+                   f"`{best_schedule['policy']}` {best_schedule['return']}.")  # fmt: skip
+    low = by_name["random"]["_return"]
+    top = next(r for r in rows if r["policy"].startswith(harness.ORACLE))
+    fresh = next(r for r in rows if r["policy"].startswith("mpc:fresh"))
+    gap_text = (f"The gap scale: `random` {low:.2f} is 0, the clairvoyant mpc "
+                f"{top['_return']:.2f} is 1; the honest (fresh-stream) mpc reaches "
+                f"{fresh.get('gap', '—')}, the best schedule {best_schedule.get('gap', '—')} "
+                f"and the best PPO {best_ppo.get('gap', '—')}.")  # fmt: skip
+    text = (
+        f"## {env_id}\n\n"
+        f"Reward: {describe_reward(task_params(task_word(env_id)))} (`seg_env/task.py`).\n\n"
+        f"Evaluation: {len(seeds)} seeds {seeds[0]}..{seeds[-1]} (disjoint from the training "
+        f"seeds, which seed the training envs 0.., and the sweep's tuning seeds 20000..), "
+        f"{max_cycles} cycles, one episode each, as benchmark tasks of 8 seeds. Return: mean "
+        "± 95 % CI (Student t), the median and the interquartile mean (IQM) over the seeds; "
+        "gap: (return − random) / (clairvoyant mpc − random) of the means (above 1: better "
+        "than the oracle, shown as it is). T_all: the median over seeds of the first cycle "
+        "with every intruder at the surface, censored runs counted as later than every other "
+        f"(`> {max_cycles}` when the median falls among them). mpc: K = {MPC_K} candidates, "
+        f"H = {MPC_H} cycles (agents/mpc.py). Training took {train_s / 60:.1f} min, the "
+        f"benchmark {bench_s / 60:.1f} min.\n\n"
+        f"{harness.markdown_table(rows)}\n\n"
+        f"{gap_text}\n\n"
+        f"PPO over its {len(TRAINING_SEEDS)} training seeds (the zoo config): the spread of "
+        f"the per-seed means is {spread:.2f} (standard deviation; means "
+        f"{', '.join(f'{m:.2f}' for m in seed_means)}).\n\n" + "\n".join(ppo_lines) + "\n\n"
+        "The PPO levers, one change each to the config:\n\n" + "\n".join(lever_lines) + "\n\n"
+        f"{verdict}\n\n"
+        f"![returns per seed](images/{name}_returns_distribution.png)\n"
+        f"![S against cycle](images/{name}_s_vs_cycle.png)\n"
+        f"![returns](images/{name}_returns.png)\n"
+    )
+    why = (f"- **{env_id}**: the best schedule `{best_schedule['policy']}` reaches a gap of "
+           f"{best_schedule.get('gap', '—')} and the best PPO `{best_ppo['policy']}` "
+           f"{best_ppo.get('gap', '—')}, against the honest mpc's {fresh.get('gap', '—')} "
+           f"and the oracle's 1. The 95 % CIs of the two are ±{b_half:.2f} and "
+           f"±{p_half:.2f} around means {b_mean:.2f} and {p_mean:.2f}: to win by more than "
+           f"the CIs PPO needs {b_mean + b_half + p_half:.2f}. Across training seeds its "
+           f"means spread by {spread:.2f}; the levers' paired differences from the default "
+           "config are in the levers table.")  # fmt: skip
+    return text, beats, why
+
+
+def compare(these: list[float], those: list[float]) -> str:
+    """``a − b`` of the means with its 95 % CI half-width (paired by seed)."""
+    diff = np.asarray(these) - np.asarray(those)
+    mean, half = harness.ci95(list(diff))
+    sign = "better" if mean - half > 0 else "worse" if mean + half < 0 else "within the CI"
+    return f"{mean:+.2f} ± {half:.2f} ({sign})"
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--timesteps", type=int, help="PPO budget per task (default: config)")
-    parser.add_argument("--seeds", type=int, default=8)
+    parser.add_argument("--timesteps", type=int, help="PPO budget per run (default: config)")
+    parser.add_argument("--seeds", type=int, default=32)
     parser.add_argument("--max-cycles", type=int, default=200)
-    parser.add_argument("--out", default=str(DOC))
+    parser.add_argument("--threads", type=int, default=2, help="numba threads per task")
     args = parser.parse_args()
+    started = time.perf_counter()
     seeds = harness.evaluation_seeds(args.seeds)
-    sections = []
+    on = Backend("local", threads=args.threads)
+    sections, beaten, reasons = [], [], []
     for env_id in ENV_IDS:
-        name = env_id.split("/")[-1]
-        run = Path("runs") / f"ppo_{name}_s0"
-        trained = ppo.train(env_id, run, timesteps=args.timesteps, seed=0, progress=False)
-        bench = Path("runs") / "benchmark" / name
-        policies = [*available_schedules(env_id), str(run)]
-        rows, _ = run_benchmark(env_id, policies, seeds, args.max_cycles, bench)
-        images = Path(args.out).parent / "images"
-        images.mkdir(parents=True, exist_ok=True)
-        for plot in ("s_vs_cycle.png", "returns.png"):
-            shutil.copy(bench / plot, images / f"{name}_{plot}")
-        ppo_row = next(r for r in rows if r["policy"].startswith("ppo:"))
-        best = next(r for r in rows if not r["policy"].startswith("ppo:"))
-        with open(bench / "episodes.csv") as handle:
-            episodes = list(csv.DictReader(handle))
-        ppo_mean, ppo_half = harness.ci95([float(e["episode_return"]) for e in episodes
-                                           if e["policy"] == ppo_row["policy"]])  # fmt: skip
-        best_mean, best_half = harness.ci95([float(e["episode_return"]) for e in episodes
-                                             if e["policy"] == best["policy"]])  # fmt: skip
-        overlap = abs(ppo_mean - best_mean) <= (ppo_half + best_half)
-        if overlap:
-            verdict = (f"PPO **matches** the best fixed schedule, `{best['policy']}` (their "
-                       "95 % intervals overlap)")  # fmt: skip
-        elif ppo_mean > best_mean:
-            verdict = f"PPO **beats** the best fixed schedule, `{best['policy']}`"
-        else:
-            verdict = f"PPO **does not beat** the best fixed schedule, `{best['policy']}`"
-        task = "mixing" if "Mixing" in env_id else "separation"
-        sections.append(
-            f"## {env_id}\n\n"
-            f"Reward: {describe_reward(task_params(task))} (`seg_env/task.py`).\n\n"
-            f"PPO: {trained['timesteps']:,} timesteps (zoo config `configs/agents/ppo.yml`, "
-            f"seed 0, {trained['seconds']:.0f} s of training here). Evaluation: "
-            f"{len(seeds)} seeds {seeds[0]}..{seeds[-1]}, {args.max_cycles} cycles, one "
-            "episode each; mean ± 95 % CI (Student t); T_all is the median over seeds of the "
-            "first cycle with every intruder at the surface, censored runs (never) counted "
-            f"as later than every other and shown as `> {args.max_cycles}` when the median "
-            "falls among them; energy is the summed mass-weighted mean lift (rows).\n\n"
-            f"{harness.markdown_table(rows)}\n\n"
-            f"{verdict}: {ppo_row['return']} against {best['return']}.\n\n"
-            f"![S against cycle](images/{name}_s_vs_cycle.png)\n"
-            f"![returns](images/{name}_returns.png)\n"
-        )
-    why = (
-        "## Why PPO does no better than the best schedule here\n\n"
-        "Where PPO does not clearly win above, these are the likely reasons (not yet tested one "
-        "by one):\n\n"
-        "- **Budget.** The zoo config trains for about 1,000 episodes; the effect of a lift "
-        "profile on S builds up over tens of cycles, a long credit-assignment horizon for "
-        "that budget.\n"
-        "- **Corner solutions.** Fixed schedules command the edges of the action box (full "
-        "lift in some zones, none in others). A Gaussian policy whose samples are clipped to "
-        "the box reaches such bang-bang actions only with a large, well-placed mean; with "
-        "`lin_3e-4` and `ent_coef: 0` it tends to settle on a cautious interior profile "
-        "(compare the energy columns).\n"
-        "- **Small margins.** Where many schedules end close together (separation: most steady "
-        "lifts bring the intruders up within tens of cycles), the policy's exploration noise "
-        "costs about as much as it can gain.\n\n"
-        "Longer training, a discrete action head (`action: discrete`) or a tuned entropy "
-        "bonus are the obvious next experiments.\n"
-    )
-    lost = any("does not beat" in sec or "matches" in sec for sec in sections)
-    text = (
+        text, beats, why = section(env_id, seeds, args.max_cycles, on, args.timesteps)
+        sections.append(text)
+        beaten.append(beats)
+        reasons.append(why)
+    minutes = (time.perf_counter() - started) / 60
+    why = "" if any(beaten) else WHY + "\n".join(reasons) + "\n"
+    header = (
         "# Benchmarks of excitation schedules\n\n"
         "Written by `make baselines` (`python -m agents.report`); every number below comes "
-        "from that command, which also copies the plots from `runs/benchmark/` into "
-        "`docs/images/`.\n\n" + "\n".join(sections) + ("\n" + why if lost else "")
+        f"from that command, which also copies the plots from `runs/benchmark/` into "
+        f"`docs/images/` and the PPO models into `agents/models/`. The whole run took "
+        f"**{minutes:.0f} minutes** on this 2-core machine. Schedules: "
+        f"{', '.join(f'`{s}`' for s in SCHEDULES)} (configs/agents/schedules.yaml) and the "
+        "tuned ones of `seg-env sweep` (configs/agents/tuned_schedules.yaml).\n\n"
     )
-    Path(args.out).write_text(text)
-    print(f"wrote {args.out}")
+    DOC.write_text(header + "\n".join(sections) + why)
+    print(f"wrote {DOC} in {minutes:.1f} min")
+
+
+WHY = """
+## Why PPO does not beat the best schedule
+
+PPO beat the best fixed schedule by more than the CIs on neither task. The numbers, per task
+(gap: 0 is `random`, 1 the clairvoyant mpc):
+
+"""
 
 
 if __name__ == "__main__":

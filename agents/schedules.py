@@ -29,6 +29,7 @@ class Schedule:
         self.action_mode = action_mode
         half = max((n_zones - 1) / 2.0, 1.0)
         self.zone_position = (np.arange(n_zones) - (n_zones - 1) / 2.0) / half  # -1 .. 1
+        self.env_index = 0
 
     def lifts(self, cycle: int, obs: np.ndarray) -> np.ndarray:  # pragma: no cover
         raise NotImplementedError
@@ -49,8 +50,11 @@ class Schedule:
         cycles = np.zeros(n, np.int64) if state is None else np.asarray(state, np.int64).copy()
         if episode_start is not None:
             cycles[np.asarray(episode_start, bool).reshape(n)] = 0
-        actions = np.stack([self.to_action(self.lifts(int(cycles[i]), batch[i]))
-                            for i in range(n)])  # fmt: skip
+        rows = []
+        for i in range(n):
+            self.env_index = i  # which env of the batch lifts() is asked for
+            rows.append(self.to_action(self.lifts(int(cycles[i]), batch[i])))
+        actions = np.stack(rows)
         cycles += 1
         return (actions[0] if single else actions), cycles
 
@@ -124,18 +128,26 @@ class Pulsed(Schedule):
 
 
 class RandomLifts(Schedule):
-    """Each zone uniform in ``[low, high]`` rows, from its own seeded generator."""
+    """Each zone uniform in ``[low, high]`` rows. After :meth:`seed_episodes` (the harness
+    calls it with the episodes' seeds) each env draws from its own generator, seeded by
+    ``(seed, episode seed)``, so an episode's lifts do not depend on which envs share its
+    batch; otherwise one generator seeded by ``seed`` serves the whole batch."""
 
     name = "random"
 
     def __init__(self, *args: Any, low: float = 0.0, high: float = 5.0, seed: int = 0,
                  **kw: Any) -> None:  # fmt: skip
         super().__init__(*args, **kw)
-        self.low, self.high = low, high
+        self.low, self.high, self.seed = low, high, int(seed)
         self.rng = np.random.default_rng(seed)
+        self.rngs: list[np.random.Generator] = []
+
+    def seed_episodes(self, seeds: list[int]) -> None:
+        self.rngs = [np.random.default_rng([self.seed, int(s)]) for s in seeds]
 
     def lifts(self, cycle: int, obs: np.ndarray) -> np.ndarray:
-        return self.rng.uniform(self.low, self.high, self.n_zones)
+        rng = self.rngs[self.env_index] if self.rngs else self.rng
+        return rng.uniform(self.low, self.high, self.n_zones)
 
 
 class Feedback(Schedule):

@@ -20,6 +20,7 @@ baselines`` read.
 from __future__ import annotations
 
 import csv
+import itertools
 import math
 import os
 import re
@@ -32,14 +33,16 @@ import numpy as np
 import yaml
 
 from agents import harness
-from agents.schedules import SCHEDULES, TUNED, make_schedule
+from agents.schedules import SCHEDULES, TUNED, make_schedule, schedule_params
 from seg_env import ENV_IDS
-from seg_env.backend import LOCAL, Backend, chunks, connect, run_tasks
+from seg_env.backend import LOCAL, MAX_RETRIES, Backend, chunks, connect, run_tasks
 
 KEYS = ("name", "env", "schedule", "params", "start", "trials", "tuning_seeds",
         "rescore_seeds", "max_cycles", "sampler_seed")  # fmt: skip
 SEED_KEYS = ("first", "count")
 EVAL_SEED_SPAN = 10_000  # the benchmark's evaluation seeds: EVAL_SEED_BASE .. + this
+MAX_SEEDS = 10_000  # per seed set
+MAX_TRIALS = 10_000
 
 
 @dataclass(frozen=True)
@@ -57,6 +60,7 @@ class SweepConfig:
     max_cycles: int = 200
     sampler_seed: int = 0
     source: str = "<dict>"
+    integers: tuple[str, ...] = ()  # the parameters the family takes as whole numbers
 
 
 def _fail(source: str, key: str, value: Any, expected: str) -> ValueError:
@@ -73,6 +77,8 @@ def _seeds(source: str, key: str, value: Any) -> tuple[int, ...]:
     for k, v in (("first", first), ("count", count)):
         if not isinstance(v, int) or isinstance(v, bool) or v < (1 if k == "count" else 0):
             raise _fail(source, f"{key}.{k}", v, "a non-negative integer (count: positive)")
+    if count > MAX_SEEDS:
+        raise _fail(source, f"{key}.count", count, f"at most {MAX_SEEDS}")
     seeds = tuple(range(first, first + count))
     base = harness.EVAL_SEED_BASE
     if any(base <= s < base + EVAL_SEED_SPAN for s in seeds):
@@ -113,8 +119,9 @@ def load_sweep(config: str | Path | dict) -> SweepConfig:
         if not isinstance(bounds, dict) or set(bounds) != {"low", "high"}:
             raise _fail(source, f"params.{p}", bounds, "a mapping {low, high}")
         low, high = bounds["low"], bounds["high"]
-        if not all(isinstance(v, int | float) and not isinstance(v, bool) for v in (low, high)):
-            raise _fail(source, f"params.{p}", bounds, "numbers low < high")
+        if not all(isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
+                   for v in (low, high)):  # fmt: skip
+            raise _fail(source, f"params.{p}", bounds, "finite numbers low < high")
         if not low < high:
             raise _fail(source, f"params.{p}", bounds, "low < high")
         params[p] = (float(low), float(high))
@@ -126,8 +133,8 @@ def load_sweep(config: str | Path | dict) -> SweepConfig:
         if not isinstance(v, int | float) or isinstance(v, bool) or not low <= v <= high:
             raise _fail(source, f"start.{p}", v, f"a number in [{low:g}, {high:g}]")
     trials = config["trials"]
-    if not isinstance(trials, int) or isinstance(trials, bool) or trials < 1:
-        raise _fail(source, "trials", trials, "a positive integer")
+    if not isinstance(trials, int) or isinstance(trials, bool) or not 1 <= trials <= MAX_TRIALS:
+        raise _fail(source, "trials", trials, f"an integer in 1..{MAX_TRIALS}")
     tuning = _seeds(source, "tuning_seeds", config["tuning_seeds"])
     rescore = _seeds(source, "rescore_seeds", config["rescore_seeds"])
     if set(tuning) & set(rescore):
@@ -139,16 +146,39 @@ def load_sweep(config: str | Path | dict) -> SweepConfig:
     sampler_seed = config.get("sampler_seed", 0)
     if not isinstance(sampler_seed, int) or isinstance(sampler_seed, bool):
         raise _fail(source, "sampler_seed", sampler_seed, "an integer")
-    # the family must take these parameters
+    defaults = schedule_params().get(SCHEDULES[family][1], {})
+    integers = tuple(p for p in params if isinstance(defaults.get(p), int)
+                     and not isinstance(defaults.get(p), bool))  # fmt: skip
+    for p in integers:
+        low, high = params[p]
+        if low != int(low) or high != int(high) or start[p] != int(start[p]):
+            raise _fail(source, f"params.{p}", config["params"][p],
+                        f"whole numbers: {family}'s {p} is an integer")  # fmt: skip
+    cfg = SweepConfig(name, env, family, params, {p: float(v) for p, v in start.items()},
+                      trials, tuning, rescore, max_cycles, sampler_seed, source,
+                      integers)  # fmt: skip
+    # the family must take these parameters, at the start and at every corner of the box
+    from agents.cli import task_of
     from seg_env.env import VibratoryBedEnv
 
-    try:
-        make_schedule(family, VibratoryBedEnv(task="mixing"), **{p: float(v) for p, v in
-                                                                 start.items()})  # fmt: skip
-    except TypeError:
-        raise _fail(source, "params", sorted(params), f"parameters of {family!r}") from None
-    return SweepConfig(name, env, family, params, {p: float(v) for p, v in start.items()},
-                       trials, tuning, rescore, max_cycles, sampler_seed, source)  # fmt: skip
+    probe = VibratoryBedEnv(task=task_of(env))
+    corners = [dict(zip(params, c, strict=True)) for c in itertools.product(*params.values())]
+    for point in [cfg.start, *corners]:
+        try:
+            schedule = make_schedule(family, probe, **typed(cfg, point))
+            for cycle in range(3):
+                lifts = np.asarray(schedule.lifts(cycle, np.zeros(probe.observation_space.shape)))
+                if lifts.shape != (probe.n_zones,) or not np.all(np.isfinite(lifts)):
+                    raise ValueError(f"lifts {lifts!r}")
+        except (TypeError, ValueError, ZeroDivisionError) as err:
+            raise _fail(source, "params", point, f"parameters {family!r} takes and runs "
+                        f"with ({type(err).__name__}: {err})") from None  # fmt: skip
+    return cfg
+
+
+def typed(cfg: SweepConfig, params: dict[str, float]) -> dict[str, float | int]:
+    """``params`` with the integer parameters as ints."""
+    return {p: int(round(v)) if p in cfg.integers else float(v) for p, v in params.items()}
 
 
 # ---------------------------------------------------------------- scoring
@@ -162,7 +192,7 @@ def schedule_task(env_id: str, family: str, params: dict[str, float], seeds: lis
 
     task = task_of(env_id)
     probe = VibratoryBedVectorEnv(num_envs=1, task=task)
-    policy = make_schedule(family, probe, **params)
+    policy = make_schedule(family, probe, **params)  # typed by the caller (typed())
     probe.close()
     episodes = harness.run_policy(policy, family, {"task": task}, seeds, max_cycles)
     return [e.episode_return for e in episodes]
@@ -171,6 +201,7 @@ def schedule_task(env_id: str, family: str, params: dict[str, float], seeds: lis
 def returns(cfg: SweepConfig, params: dict[str, float], seeds: tuple[int, ...],
             on: Backend = LOCAL) -> list[float]:  # fmt: skip
     """Episode returns of ``params`` on ``seeds``, one task per chunk of seeds."""
+    params = typed(cfg, params)
     tasks = [(cfg.env, cfg.schedule, params, chunk, cfg.max_cycles) for chunk in chunks(seeds)]
     return [r for part in run_tasks(schedule_task, tasks, on, desc="score") for r in part]
 
@@ -193,7 +224,12 @@ def search_optuna(cfg: SweepConfig) -> list[tuple[dict[str, float], float]]:
     study.enqueue_trial(cfg.start)
 
     def objective(trial: Any) -> float:
-        params = {p: trial.suggest_float(p, lo, hi) for p, (lo, hi) in cfg.params.items()}
+        params = {}
+        for p, (lo, hi) in cfg.params.items():
+            if p in cfg.integers:
+                params[p] = float(trial.suggest_int(p, int(lo), int(hi)))
+            else:
+                params[p] = trial.suggest_float(p, lo, hi)
         return score(cfg, params)
 
     study.optimize(objective, n_trials=cfg.trials)
@@ -204,8 +240,9 @@ def _tune_trial(config: dict[str, Any], cfg: SweepConfig, threads: int) -> None:
     """A Ray Tune trial: the config's parameters scored on the tuning seeds."""
     from ray import tune
 
-    from seg_env.backend import set_threads
+    from seg_env.backend import kill_hook, set_threads
 
+    kill_hook()  # test-only: a trial whose worker dies is retried (FailureConfig)
     set_threads(threads)
     tune.report({"score": score(cfg, {p: float(config[p]) for p in cfg.params})})
 
@@ -221,7 +258,8 @@ def search_tune(cfg: SweepConfig, on: Backend) -> list[tuple[dict[str, float], f
     from ray import tune
     from ray.tune.search.optuna import OptunaSearch
 
-    space = {p: tune.uniform(lo, hi) for p, (lo, hi) in cfg.params.items()}
+    space = {p: tune.randint(int(lo), int(hi) + 1) if p in cfg.integers else tune.uniform(lo, hi)
+             for p, (lo, hi) in cfg.params.items()}  # fmt: skip
     searcher = OptunaSearch(metric="score", mode="max", seed=cfg.sampler_seed,
                             points_to_evaluate=[dict(cfg.start)])  # fmt: skip
     with tempfile.TemporaryDirectory(prefix="seg_env_tune_") as storage:
@@ -233,7 +271,12 @@ def search_tune(cfg: SweepConfig, on: Backend) -> list[tuple[dict[str, float], f
             tune_config=tune.TuneConfig(
                 search_alg=searcher, num_samples=cfg.trials, metric="score", mode="max"
             ),  # fmt: skip
-            run_config=tune.RunConfig(storage_path=storage, name=cfg.name, verbose=0),
+            run_config=tune.RunConfig(
+                storage_path=storage,
+                name=cfg.name,
+                verbose=0,
+                failure_config=tune.FailureConfig(max_failures=MAX_RETRIES),
+            ),  # fmt: skip
         )
         grid = tuner.fit()
         found = []
@@ -304,7 +347,10 @@ def write_outputs(cfg: SweepConfig, result: SweepResult, out: Path, on: Backend)
              f"| start | {' | '.join(f'{cfg.start[p]:.3g}' for p in names)} | "
              f"{result.trials[0][1]:.2f} | {_ci(result.rescore_start)} |",
              f"| best | {' | '.join(f'{result.best[p]:.3g}' for p in names)} | "
-             f"{result.best_tuning:.2f} | {_ci(result.rescore_best)} |", ""]  # fmt: skip
+             f"{result.best_tuning:.2f} | {_ci(result.rescore_best)} |", "",
+             f"Written to the tuned schedules as `{cfg.name}`: "
+             + ("the best trial." if kept(result) else "the start, because the best trial "
+                "re-scores worse than it on the fresh seeds."), ""]  # fmt: skip
     summary = out / "summary.md"
     summary.write_text("\n".join(lines))
     return [table, summary, plot_scores(cfg, result, out)]
@@ -343,17 +389,25 @@ def plot_scores(cfg: SweepConfig, result: SweepResult, out: Path) -> Path:
     return path
 
 
+def kept(result: SweepResult) -> bool:
+    """Whether the best trial re-scores at least as well as the start on the fresh seeds (if
+    not, the entry keeps the start: the search did not generalise)."""
+    return result.rescore_best[0] >= result.rescore_start[0]
+
+
 def write_entry(cfg: SweepConfig, result: SweepResult, path: Path) -> None:
-    """Add (or replace) ``cfg.name``'s entry in the tuned-schedules file."""
+    """Add (or replace) ``cfg.name``'s entry in the tuned-schedules file: the best trial's
+    parameters, or the start's when the best re-scores worse than it (:func:`kept`)."""
     data = yaml.safe_load(path.read_text()) if path.exists() else None
     data = data or {}
+    best = kept(result)
     data[cfg.name] = {
         "family": cfg.schedule,
-        "params": {p: round(v, 4) for p, v in result.best.items()},
+        "params": typed(cfg, result.best if best else cfg.start),
         "env": cfg.env,
         "sweep": cfg.source,
-        "tuning_score": round(result.best_tuning, 4),
-        "rescore": round(result.rescore_best[0], 4),
+        "tuning_score": float(result.best_tuning if best else result.trials[0][1]),
+        "rescore": float((result.rescore_best if best else result.rescore_start)[0]),
     }
     path.parent.mkdir(parents=True, exist_ok=True)
     header = ("# Schedules found by `seg-env sweep` (agents/sweep.py): each is a family of "

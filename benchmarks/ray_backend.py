@@ -3,17 +3,19 @@
 A 64-task benchmark: each task is the `uniform` schedule on 8 seeds of VibratoryMixing-v1 in
 one native vector env, 200 cycles (8 lattices x 200 cycles), one thread per task. It runs on
 the local backend (this process), then on a local Ray instance (loopback only) with 1 and
-with 2 workers. Each instance's start-up (ray.init, then one small task per worker: the
-workers' imports and numba's cache) is timed apart from the 64 tasks. Ray's steady-state
-overhead per task is its extra worker-seconds per task against the local run:
-``(workers * wall_ray - wall_local) / 64``, and the target is under 10 % of a local task.
-The files of each run must equal the local run's.
+with 2 workers, each ``--repeats`` times (the median wall time is reported). Each instance's
+start-up (ray.init, then one small task per worker: the workers' imports and numba's cache)
+is timed apart from the 64 tasks. Ray's steady-state overhead per task is its extra
+worker-seconds per task against the local run: ``(workers * wall_ray - wall_local) / 64``,
+and the target is under 10 % of a local task. The files of each run must equal the local
+run's.
 """
 
 from __future__ import annotations
 
 import argparse
 import filecmp
+import statistics
 import tempfile
 import time
 from pathlib import Path
@@ -26,20 +28,31 @@ ENV_ID = "seg_env/VibratoryMixing-v1"
 TARGET_OVERHEAD = 0.10  # of a task's local time
 
 
+def median_wall(run: object, repeats: int) -> float:
+    """The median wall time of ``repeats`` calls of ``run``."""
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        run()  # type: ignore[operator]
+        times.append(time.perf_counter() - t0)
+    return float(statistics.median(times))
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--tasks", type=int, default=64)
     parser.add_argument("--cycles", type=int, default=200)
+    parser.add_argument("--repeats", type=int, default=3, help="runs of each; medians reported")
     args = parser.parse_args()
     seeds = list(range(10_000, 10_000 + 8 * args.tasks))
     out = Path(tempfile.mkdtemp(prefix="seg_env_bench_ray_"))
-    policy_task("uniform", ENV_ID, seeds[:2], 2)  # warm this process too (imports, kernels)
-    t0 = time.perf_counter()
-    run_benchmark(ENV_ID, ["uniform"], seeds, args.cycles, out / "local")
-    local = time.perf_counter() - t0
+    run_benchmark(ENV_ID, ["uniform"], seeds[:2], 2, out / "warm")  # imports, kernels, plots
+    local = median_wall(lambda: run_benchmark(ENV_ID, ["uniform"], seeds, args.cycles,
+                                              out / "local"), args.repeats)  # fmt: skip
     per_task = local / args.tasks
     print(f"Ray against the local backend: {args.tasks} tasks of 8 lattices x {args.cycles} "
-          f"cycles ({ENV_ID}), one thread per task, measured in one run\n")  # fmt: skip
+          f"cycles ({ENV_ID}), one thread per task, measured in one run (wall: the median of "
+          f"{args.repeats})\n")  # fmt: skip
     print("| backend | start-up (s) | wall (s) | tasks/s | overhead per task (ms) "
           "| overhead / local task | same files |")  # fmt: skip
     print("| --- | ---: | ---: | ---: | ---: | ---: | --- |")
@@ -51,9 +64,9 @@ def main() -> None:
         backend.connect(on)
         run_tasks(policy_task, [("uniform", ENV_ID, seeds[:2], 2)] * (2 * workers), on)
         start_up = time.perf_counter() - t0
-        t0 = time.perf_counter()
-        run_benchmark(ENV_ID, ["uniform"], seeds, args.cycles, out / f"ray{workers}", on)
-        wall = time.perf_counter() - t0
+        folder = out / f"ray{workers}"
+        wall = median_wall(lambda on=on, folder=folder: run_benchmark(
+            ENV_ID, ["uniform"], seeds, args.cycles, folder, on), args.repeats)  # fmt: skip
         backend.shutdown()
         overhead = (workers * wall - local) / args.tasks
         worst = max(worst, overhead / per_task)

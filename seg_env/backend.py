@@ -69,6 +69,7 @@ def chunks(seeds: Sequence[int], size: int = TASK_SEEDS) -> list[list[int]]:
 
 
 _THREADS: list[int] = []  # the count the last task set, for set_threads(None)
+_TORCH_DEFAULT: list[int] = []  # torch's own count, before a task first set it
 
 
 def set_threads(threads: int | None = None) -> None:
@@ -83,7 +84,10 @@ def set_threads(threads: int | None = None) -> None:
     _THREADS[:] = [threads]
     numba.set_num_threads(max(1, min(threads, numba.config.NUMBA_NUM_THREADS)))
     if "torch" in sys.modules:
-        sys.modules["torch"].set_num_threads(threads)
+        torch = sys.modules["torch"]
+        if not _TORCH_DEFAULT:
+            _TORCH_DEFAULT.append(torch.get_num_threads())
+        torch.set_num_threads(threads)
 
 
 @contextlib.contextmanager
@@ -100,8 +104,11 @@ def kept_threads() -> Iterator[None]:
     finally:
         numba.set_num_threads(numba_threads)
         torch = sys.modules.get("torch")
-        if torch is not None and torch_threads is not None:
-            torch.set_num_threads(torch_threads)
+        if torch is not None:  # imported inside a task: back to torch's own default
+            restore = torch_threads if torch_threads is not None else next(
+                iter(_TORCH_DEFAULT), None)  # fmt: skip
+            if restore is not None:
+                torch.set_num_threads(restore)
         _THREADS.clear()
 
 
@@ -109,16 +116,22 @@ def call_task(fn: Callable[..., Any], args: tuple, threads: int, in_worker: bool
     """One task: the thread counts, then ``fn(*args)``. In a Ray worker, the test-only
     :data:`KILL_HOOK` may kill the process first."""
     if in_worker:
-        marker = os.environ.get(KILL_HOOK)
-        if marker:
-            try:
-                os.remove(marker)  # exactly one task wins the removal
-            except FileNotFoundError:
-                pass
-            else:
-                os._exit(1)
+        kill_hook()
     set_threads(threads)
     return fn(*args)
+
+
+def kill_hook() -> None:
+    """Test-only: kill this process when the file :data:`KILL_HOOK` names exists (the first
+    caller to remove it wins). Only Ray workers call it."""
+    marker = os.environ.get(KILL_HOOK)
+    if marker:
+        try:
+            os.remove(marker)
+        except FileNotFoundError:
+            pass
+        else:
+            os._exit(1)
 
 
 def run_tasks(fn: Callable[..., Any], tasks: Sequence[tuple], backend: Backend = LOCAL,
@@ -172,8 +185,6 @@ def current() -> Backend:
 def map_seeds(fn: Callable[[int], Any], seeds: Sequence[int], size: int = TASK_SEEDS) -> list[Any]:
     """``[fn(seed) for seed in seeds]`` on the current backend (:func:`use`), one task per
     chunk of seeds; ``fn`` is a module-level function or a ``functools.partial`` of one."""
-    if current().kind == "local":  # the same calls, without the task machinery
-        return [fn(s) for s in seeds]
     tasks = [(fn, chunk) for chunk in chunks(seeds, size)]
     name = getattr(getattr(fn, "func", fn), "__name__", "runs")
     parts = run_tasks(seed_chunk, tasks, current(), desc=name)
@@ -204,21 +215,39 @@ def from_args(args: Any) -> Backend:
 # ---------------------------------------------------------------- Ray
 
 
+_CONNECTED: list[tuple] = []  # (address, num_cpus) of the session connect() made
+
+
 def connect(backend: Backend) -> Any:
     """``ray``, initialised for ``backend`` (once per process); a ``ValueError`` that names the
-    address when no cluster answers there."""
-    if backend.address not in (None, "auto"):
-        check_reachable(backend.address)
-    os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")  # no usage reports leave the machine
+    address when no cluster answers there (within :data:`JOIN_TIMEOUT` seconds), or when
+    this process is already connected to another one."""
+    host = None
+    if backend.address == "auto":
+        found = auto_address()
+        if found is not None:
+            host, _ = check_reachable(found)
+    elif backend.address is not None:
+        host, _ = check_reachable(backend.address)
+    if backend.address is None or is_loopback(host):
+        loopback_only()  # else Ray swaps a loopback address for the machine's own
     if backend.address is None:
-        loopback_only()
+        os.environ["RAY_USAGE_STATS_ENABLED"] = "0"  # no usage reports leave the machine
+    else:
+        os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
     try:
         import ray
     except ImportError:
         raise ValueError("--backend: got 'ray', which is not installed "
                          "(pip install 'seg_env[ray]')") from None  # fmt: skip
+    wanted = (backend.address, backend.num_cpus)
     if ray.is_initialized():
-        return ray
+        if _CONNECTED and _CONNECTED[0] != wanted:
+            raise ValueError(f"--address: got {backend.address or 'a new local instance'!r} "
+                             f"(num_cpus {backend.num_cpus}), but this process is already "
+                             f"connected to {_CONNECTED[0][0] or 'a local instance'!r} "
+                             f"(num_cpus {_CONNECTED[0][1]})")  # fmt: skip
+        return ray  # this session, or one the caller's own ray.init made
     kwargs: dict[str, Any] = {"include_dashboard": False, "log_to_driver": False,
                               "logging_level": "warning", "configure_logging": True}  # fmt: skip
     if backend.address is None:
@@ -226,21 +255,71 @@ def connect(backend: Backend) -> Any:
         kwargs["_node_ip_address"] = "127.0.0.1"
     else:
         kwargs["address"] = backend.address
+        probe_join(backend.address)
     try:
         ray.init(**kwargs)
     except Exception as err:  # ConnectionError, RuntimeError, ValueError from ray.init
-        label = backend.address or "a new local instance"
-        first = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
-        raise ValueError(f"--address: got {label!r}, cannot start or join Ray there: "
-                         f"{first}") from None  # fmt: skip
+        raise join_error(backend.address, str(err) or type(err).__name__) from None
+    _CONNECTED[:] = [wanted]
     return ray
 
 
+#: Seconds a join may take before the address counts as unreachable.
+JOIN_TIMEOUT = 20.0
+_PROBE = """
+import os, sys, warnings
+warnings.simplefilter("ignore")
+import ray
+ray.init(address=sys.argv[1], include_dashboard=False, log_to_driver=False,
+         logging_level="error")
+ray.shutdown()
+"""
+
+
+def probe_join(address: str) -> None:
+    """Join ``address`` once in a child process, with a deadline, so that an address where
+    something listens but no Ray answers (or one that hangs) is a one-line error here rather
+    than Ray's retries and logs in this process."""
+    import subprocess
+
+    try:
+        done = subprocess.run([sys.executable, "-c", _PROBE, address], capture_output=True,
+                              text=True, timeout=JOIN_TIMEOUT, env=os.environ.copy())  # fmt: skip
+    except subprocess.TimeoutExpired:
+        raise join_error(address, f"no answer within {JOIN_TIMEOUT:.0f} s") from None
+    if done.returncode != 0:
+        lines = [ln for ln in done.stderr.strip().splitlines() if "Error" in ln]
+        raise join_error(address, lines[-1] if lines else f"exit code {done.returncode}")
+
+
+def join_error(address: str | None, reason: str) -> ValueError:
+    label = address or "a new local instance"
+    first = reason.strip().splitlines()[0] if reason.strip() else "unknown"
+    return ValueError(f"--address: got {label!r}, cannot start or join Ray there: {first}")
+
+
+def auto_address() -> str | None:
+    """The cluster ``auto`` joins (``RAY_ADDRESS``, else the one ``ray start`` left on this
+    machine), or None when Ray finds none."""
+    try:
+        from ray._private.services import get_ray_address_from_environment
+
+        found = get_ray_address_from_environment("auto", None)
+    except Exception:  # no cluster: ray.init says so
+        return None
+    return None if found in (None, "auto") else str(found)
+
+
+def is_loopback(host: str | None) -> bool:
+    return host is not None and (host == "localhost" or host.startswith("127.") or host == "::1")
+
+
 def loopback_only() -> None:
-    """Make a new local Ray instance take 127.0.0.1 as its node address, so that its servers
-    listen on the loopback address only: Ray otherwise swaps a loopback node address for the
-    machine's own (``RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER=0`` is its switch for that, read at
-    import; the module constant is set too in case ray is already imported)."""
+    """Make Ray keep a loopback node address (a new local instance, or a cluster joined on a
+    loopback address), so that the servers it starts listen on the loopback address only:
+    Ray otherwise swaps a loopback address for the machine's own
+    (``RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER=0`` is its switch for that, read at import; the
+    module constant is set too in case ray is already imported)."""
     os.environ["RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"] = "0"
     if "ray" in sys.modules:
         from ray._private import ray_constants
@@ -248,12 +327,16 @@ def loopback_only() -> None:
         ray_constants.ENABLE_RAY_CLUSTER = False
 
 
-def check_reachable(address: str) -> None:
-    """A ``ValueError`` naming ``address`` unless something listens at its host and port."""
+def check_reachable(address: str) -> tuple[str, int]:
+    """``(host, port)`` of ``address``; a ``ValueError`` naming it unless it is
+    ``[ray://]host:port`` (IPv6 in brackets) with a port in 1..65535 where something
+    listens."""
     text = address.removeprefix("ray://")
     host, _, port = text.rpartition(":")
-    if not host or not port.isdigit():
-        raise ValueError(f"--address: got {address!r}, expected 'auto' or 'host:port'")
+    host = host.removeprefix("[").removesuffix("]")
+    if not host or not port.isdigit() or not 1 <= int(port) <= 65535:
+        raise ValueError(f"--address: got {address!r}, expected 'auto' or 'host:port' (port "
+                         "1..65535)")  # fmt: skip
     try:
         with socket.create_connection((host, int(port)), timeout=CONNECT_TIMEOUT):
             pass
@@ -261,9 +344,11 @@ def check_reachable(address: str) -> None:
         reason = err.strerror or type(err).__name__
         raise ValueError(f"--address: got {address!r}, no Ray cluster answers there "
                          f"({reason})") from None  # fmt: skip
+    return host, int(port)
 
 
 def shutdown() -> None:
     """Stop this process's Ray connection (and a local instance it started), if any."""
     if "ray" in sys.modules and sys.modules["ray"].is_initialized():
         sys.modules["ray"].shutdown()
+    _CONNECTED.clear()

@@ -135,8 +135,8 @@ def test_benchmark_smoke_run_writes_csv_table_and_plots(trained, tmp_path):
     assert {r["policy"] for r in rows} == {"inverse", "pulsed", "ppo:run"}
     assert {int(r["seed"]) for r in rows} == {10000, 10001}
     table = (out / "summary.md").read_text()
-    assert "± " in table and "median T_all" in table
-    for png in ("s_vs_cycle.png", "returns.png"):
+    assert "± " in table and "median T_all" in table and "| IQM |" in table
+    for png in ("s_vs_cycle.png", "returns.png", "returns_distribution.png"):
         assert iio.imread(out / png).ndim == 3
 
 
@@ -144,3 +144,16 @@ def test_bad_policy_is_a_one_line_error(tmp_path):
     result = seg_env("evaluate", "nonsense", "--env", ENV_IDS[0])
     assert result.returncode == 2 and "Traceback" not in result.stderr
     assert "uniform" in result.stderr
+
+
+def test_the_random_schedule_draws_per_episode_whatever_the_batch():
+    from agents.harness import run_policy
+    from seg_env.vector import VibratoryBedVectorEnv
+
+    probe = VibratoryBedVectorEnv(num_envs=1, task="mixing")
+    seeds = [10_000, 10_001, 10_002]
+    together = run_policy(make_schedule("random", probe), "random", {"task": "mixing"}, seeds, 8)
+    alone = [run_policy(make_schedule("random", probe), "random", {"task": "mixing"}, [s], 8)[0]
+             for s in seeds]  # fmt: skip
+    assert [e.energy for e in together] == [e.energy for e in alone]
+    assert len({e.energy for e in together}) == 3  # not one draw sequence for all

@@ -30,28 +30,56 @@ MIXING = "seg_env/VibratoryMixing-v1"
 SEEDS = list(range(10_000, 10_012))  # two tasks per policy: 8 seeds and 4
 
 
+def listening() -> set[tuple[str, str]]:
+    """The machine's listening TCP sockets, ``(family, local address)`` in /proc's hex."""
+    out = set()
+    for family in ("tcp", "tcp6"):
+        path = Path("/proc/net") / family
+        if path.exists():
+            for line in path.read_text().splitlines()[1:]:
+                fields = line.split()
+                if fields[3] == "0A":  # LISTEN
+                    out.add((family, fields[1]))
+    return out
+
+
+def is_loopback(family: str, address: str) -> bool:
+    ip = address.split(":")[0]
+    if family == "tcp":
+        return ip[-2:] == "7F"  # little-endian: 127.x.x.x
+    return ip == "00000000000000000000000001000000" or (  # ::1, or ::ffff:127.x.x.x
+        ip.startswith("0000000000000000FFFF0000") and ip[-2:] == "7F")  # fmt: skip
+
+
 @pytest.fixture(scope="module")
 def on_ray(tmp_path_factory):
     """A local Ray instance, 2 CPUs, node address 127.0.0.1; the kill hook armed (it fires
-    only while its file exists)."""
+    only while its file exists); the sockets it opened to listen."""
     hook = tmp_path_factory.mktemp("hook") / "kill-once"
     os.environ[KILL_HOOK] = str(hook)  # the workers inherit it from the instance
     on = Backend("ray", num_cpus=2)
+    before = listening()
     backend.connect(on)
-    yield on, hook
+    ray.get(ray.remote(lambda: 1).remote())  # a worker up, listening too
+    opened = listening() - before
+    yield on, hook, opened
     backend.shutdown()
     os.environ.pop(KILL_HOOK, None)
 
 
 def test_the_local_instance_listens_on_loopback_only(on_ray):
+    _, _, opened = on_ray
     nodes = ray.nodes()
     assert len(nodes) == 1
     assert nodes[0]["NodeManagerAddress"] == "127.0.0.1"
     assert ray.cluster_resources()["CPU"] == 2
+    assert len(opened) >= 3, "Ray's servers (GCS, raylet, worker) should be listening"
+    public = [a for a in opened if not is_loopback(*a)]
+    assert not public, f"listening beyond loopback: {public}"
 
 
 def test_ray_benchmark_equals_local_bit_for_bit(on_ray, tmp_path):
-    on, _ = on_ray
+    on, _, _ = on_ray
     policies = ["uniform", "random", "feedback"]
     local_rows, _ = run_benchmark(MIXING, policies, SEEDS, 30, tmp_path / "local")
     ray_rows, _ = run_benchmark(MIXING, policies, SEEDS, 30, tmp_path / "ray", on)
@@ -61,7 +89,7 @@ def test_ray_benchmark_equals_local_bit_for_bit(on_ray, tmp_path):
 
 
 def test_a_killed_worker_is_retried_and_nothing_is_lost_or_doubled(on_ray, tmp_path):
-    on, hook = on_ray
+    on, hook, _ = on_ray
     hook.write_text("")
     run_benchmark(MIXING, ["uniform", "random"], SEEDS, 20, tmp_path / "ray", on)
     assert not hook.exists(), "the hook did not fire: no worker was killed"
@@ -75,10 +103,10 @@ def test_a_killed_worker_is_retried_and_nothing_is_lost_or_doubled(on_ray, tmp_p
 def test_ray_reproduce_equals_local(on_ray, tmp_path):
     from seg_env.reproduce import reproduce
 
-    on, _ = on_ray
-    reproduce(["fig14"], 4, 30, tmp_path / "local")
+    on, _, _ = on_ray
+    reproduce(["fig14"], 12, 20, tmp_path / "local")  # two tasks per map: 8 seeds and 4
     with backend.use(on):
-        reproduce(["fig14"], 4, 30, tmp_path / "ray")
+        reproduce(["fig14"], 12, 20, tmp_path / "ray")
     assert filecmp.cmp(tmp_path / "local" / "reproduction.md", tmp_path / "ray" / "reproduction.md",
                        shallow=False)  # fmt: skip
     for image in (tmp_path / "local" / "images").iterdir():
@@ -86,7 +114,9 @@ def test_ray_reproduce_equals_local(on_ray, tmp_path):
 
 
 def test_a_tune_sweep_rescores_no_worse_than_its_start(on_ray, tmp_path):
-    on, _ = on_ray
+    """Eight trials on Ray Tune; one trial's worker is killed (the hook) and retried."""
+    on, hook, _ = on_ray
+    hook.write_text("")
     cfg = load_sweep({
         "name": "inverse_test", "env": MIXING, "schedule": "inverse",
         "params": {"wall": {"low": 0.0, "high": 5.0}, "centre": {"low": 0.0, "high": 5.0}},
@@ -101,6 +131,7 @@ def test_a_tune_sweep_rescores_no_worse_than_its_start(on_ray, tmp_path):
     assert result.rescore_best[0] >= result.rescore_start[0]
     assert all(p.exists() for p in written)
     assert "inverse_test:" in schedules.read_text()
+    assert not hook.exists(), "the hook did not fire: no trial's worker was killed"
 
 
 def closed_port() -> int:
@@ -123,6 +154,23 @@ def test_an_unreachable_address_is_a_one_line_error_and_writes_nothing(tmp_path)
     lines = done.stderr.strip().splitlines()
     assert len(lines) == 1 and address in lines[0], done.stderr
     assert not out.exists()
+
+
+def test_an_address_that_listens_but_is_not_ray_fails_within_30_s(tmp_path):
+    with socket.socket() as server:
+        server.bind(("127.0.0.1", 0))
+        server.listen(8)  # accepts connections, never answers
+        address = f"127.0.0.1:{server.getsockname()[1]}"
+        start = time.monotonic()
+        done = subprocess.run(
+            [sys.executable, "-m", "seg_env.cli", "benchmark", "--backend", "ray",
+             "--address", address, "--out", str(tmp_path / "b"), "--max-cycles", "5"],
+            capture_output=True, text=True, timeout=60,
+        )  # fmt: skip
+    assert time.monotonic() - start < 30
+    lines = done.stderr.strip().splitlines()
+    assert done.returncode == 2 and len(lines) == 1 and address in lines[0], done.stderr
+    assert not (tmp_path / "b").exists()
 
 
 def test_the_bundled_sweep_config_loads_and_unknown_keys_are_named(tmp_path):

@@ -33,13 +33,13 @@ def test_a_local_sweep_writes_its_files_and_an_entry_evaluate_can_run(tmp_path, 
     assert result.best_tuning == max(s for _, s in result.trials)
     assert len((tmp_path / "out" / "trials.csv").read_text().splitlines()) == 1 + 4
     monkeypatch.setattr(schedules, "TUNED", tuned)
-    assert tuned_schedules()["inverse_local"]["params"] == {
-        k: round(v, 4) for k, v in result.best.items()
-    }
+    stored = result.best if result.rescore_best[0] >= result.rescore_start[0] else {
+        "wall": 5.0, "centre": 0.0}  # fmt: skip
+    assert tuned_schedules()["inverse_local"]["params"] == stored
     assert "inverse_local" in available_schedules(MIXING)
     assert "inverse_local" not in available_schedules("seg_env/VibratorySeparation-v1")
     policy = make_schedule("inverse_local", VibratoryBedEnv(task="mixing"))
-    assert policy.profile[0] == pytest.approx(round(result.best["wall"], 4))
+    assert policy.profile[0] == stored["wall"]
 
 
 @pytest.mark.parametrize(
@@ -54,6 +54,32 @@ def test_a_local_sweep_writes_its_files_and_an_entry_evaluate_can_run(tmp_path, 
         ({"rescore_seeds": {"first": 20_002, "count": 8}}, "rescore_seeds"),
         ({"params": {"lift": {"low": 0.0, "high": 5.0}}, "start": {"lift": 1.0}}, "params"),
         ({"name": "uniform"}, "name"),
+        (
+            {
+                "params": {
+                    "wall": {"low": 0.0, "high": float("inf")},
+                    "centre": {"low": 0.0, "high": 5.0},
+                }
+            },
+            "params.wall",
+        ),
+        ({"tuning_seeds": {"first": 20_000, "count": 10**7}}, "tuning_seeds.count"),
+        (
+            {
+                "schedule": "pulsed",
+                "params": {"on_cycles": {"low": 0, "high": 3}, "off_cycles": {"low": 0, "high": 3}},
+                "start": {"on_cycles": 1, "off_cycles": 1},
+            },
+            "params",
+        ),  # a corner divides by 0
+        (
+            {
+                "schedule": "pulsed",
+                "params": {"on_cycles": {"low": 1, "high": 3.5}},
+                "start": {"on_cycles": 2},
+            },
+            "params.on_cycles",
+        ),  # an integer parameter
     ],
 )
 def test_a_bad_sweep_config_names_the_field(change, field):
@@ -66,3 +92,13 @@ def test_a_bad_tuned_entry_names_its_key(tmp_path):
     path.write_text("x:\n  family: inverse\n  parms: {wall: 1}\n")
     with pytest.raises(ValueError, match="x.parms"):
         tuned_schedules(path)
+
+
+def test_integer_parameters_are_searched_as_integers(tmp_path):
+    cfg = load_sweep(config(schedule="pulsed", params={"on_cycles": {"low": 1, "high": 4}},
+                            start={"on_cycles": 3}, trials=3))  # fmt: skip
+    assert cfg.integers == ("on_cycles",)
+    result, _ = run_sweep(cfg, tmp_path / "out", schedules_file=tmp_path / "t.yaml")
+    assert all(p["on_cycles"] == int(p["on_cycles"]) for p, _ in result.trials)
+    assert isinstance(tuned_schedules(tmp_path / "t.yaml")["inverse_local"]["params"]["on_cycles"],
+                      int)  # fmt: skip

@@ -189,12 +189,16 @@ def plot_results(episodes: list[Episode], rows: list[dict], out: Path, title: st
     import matplotlib.pyplot as plt
 
     policies = [r["policy"] for r in rows]
+    # one colour per policy (tab20 beyond 10), and a dashed line for every second one of them
+    palette = plt.cm.tab10 if len(policies) <= 10 else plt.cm.tab20
+    colours = [palette(k % palette.N) for k in range(len(policies))]
     fig, ax = plt.subplots(figsize=(7, 4))
     for k, name in enumerate(policies):
         traces = [e.s_trace for e in episodes if e.policy == name]
         length = max(len(t) for t in traces)
         padded = np.array([t + [t[-1]] * (length - len(t)) for t in traces])
-        ax.plot(padded.mean(axis=0), label=name, color=plt.cm.tab10(k % 10), lw=1.3)
+        ax.plot(padded.mean(axis=0), label=name, color=colours[k], lw=1.3,
+                ls="-" if k % 2 == 0 else "--")  # fmt: skip
     ax.axhline(0, color="0.6", lw=0.8)
     ax.set_xlabel("cycle")
     ax.set_ylabel("S (mean over seeds)")
@@ -210,7 +214,6 @@ def plot_results(episodes: list[Episode], rows: list[dict], out: Path, title: st
         mean, half = ci95([e.episode_return for e in episodes if e.policy == name])
         means.append(mean)
         errs.append(0.0 if math.isnan(half) else half)
-    colours = [plt.cm.tab10(k % 10) for k in range(len(policies))]
     ax.bar(range(len(policies)), means, yerr=errs, color=colours)
     ax.set_xticks(range(len(policies)), policies, rotation=30, ha="right", fontsize=8)
     ax.set_ylabel("return (mean, 95 % CI)")

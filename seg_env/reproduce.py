@@ -414,20 +414,32 @@ def calibration(seeds: range, cycles: int) -> str:
                          f"{roll:+.2f} |")  # fmt: skip
     lines += [
         "",
-        "The lift profile: median T_all of `fig14_medium` at each amplitude with its "
-        "`wall_layer` profile and with the smooth `parabolic` one (same `edge_ratio`).",
+        "The lift profile and the update against the amplitude (Fig 16): median T_all at "
+        "each centre lift h, with each scenario's `wall_layer` profile and the smooth "
+        "`parabolic` one (same `edge_ratio`), in the rigid fall (the default) and in the "
+        "paper's synchronous update.",
         "",
-        "| profile | h = 2 | h = 3 | h = 4 | h = 5 |",
-        "| --- | --- | --- | --- | --- |",
+        "| scenario | profile | fall | h = 1 | h = 2 | h = 3 | h = 4 | h = 5 |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
-    for shape in ("wall_layer", "parabolic"):
+    for name, shape, fall in LIFT_ROWS:
         cells = []
-        for h in range(2, 6):
-            sc = calibrated("fig14_medium").with_profile(shape=shape, amplitude=h)
+        for h in range(1, 6):
+            sc = calibrated(name, fall=fall).with_profile(shape=shape, amplitude=h)
             times = t_all_times(sc, seeds, cycles)
             cells.append(f"{median_censored(times, cycles)} ({count_censored(times)} censored)")
-        lines.append(f"| `{shape}` | {' | '.join(cells)} |")
+        lines.append(f"| `{name}` | `{shape}` | {fall} | {' | '.join(cells)} |")
     return "\n".join(lines + [""])
+
+
+#: The rows of the Calibration section's amplitude table.
+LIFT_ROWS = (
+    ("fig14_medium", "wall_layer", "rigid"),
+    ("fig14_medium", "parabolic", "rigid"),
+    ("fig14_medium", "wall_layer", "synchronous"),
+    ("fig15_large", "wall_layer", "rigid"),
+    ("fig15_large", "wall_layer", "synchronous"),
+)
 
 
 def controls(cycles: int) -> str:

@@ -22,9 +22,13 @@ shorter than an episode (``value``):
   pay; a candidate that ends the episode inside the horizon scores its return alone.
 
 Forks either copy the env's random stream (``stream="clairvoyant"``: each fork's future is
-the env's own under the same actions, an oracle and an upper bound) or draw fresh ones
-(``stream="fresh"``: ``fork(keep_stream=False)``, an honest controller that cannot see the
-draws to come).
+the env's own under the same actions, an oracle and an upper bound) or draw a fresh one
+(``stream="fresh"``: one stream derived from the env's stream state, the same for all K
+candidates, so they are compared on common random numbers and a decision does not depend on
+which envs share the batch: an honest controller that cannot see the draws to come). The
+horizon stops at the episode's end. The mixing end value counts the segregation still to
+pay, not the energy of holding the lift (a bias towards lifts that mix, documented rather
+than fixed).
 """
 
 from __future__ import annotations
@@ -123,17 +127,23 @@ class MPC:
         for j, i in enumerate(rows):
             state = venv.get_state(int(i))
             block = np.arange(j * self.k, (j + 1) * self.k)
-            planner.fork(state, block, keep_stream=self.stream == "clairvoyant")
+            if self.stream == "clairvoyant":
+                planner.fork(state, block, keep_stream=True)
+            else:  # one fresh stream for all K: common random numbers, batch-independent
+                planner.fork(state, block, keep_stream=False, stream_key=0)
             seed = int(state["engine"]["rng"][0])
             cand[block] = self.candidates(bank, self._last[i], seed)
             elapsed[block] = venv.elapsed_steps[i]
         total = np.zeros(rows.size * self.k)
+        limit = venv.max_episode_steps or base.horizon
         alive = np.ones(rows.size * self.k, bool)
-        for _ in range(self.horizon):
+        for t in range(self.horizon):
+            alive &= elapsed + t < limit  # no cycles past the episode's end
+            if not alive.any():
+                break
             _, rewards, terminated, _, _ = planner.advance(cand, alive)
             total += np.where(alive, rewards, 0.0)
             alive &= ~terminated
-        limit = venv.max_episode_steps or base.horizon
         left = np.maximum(limit - elapsed - self.horizon, 0.0)
         score = total + np.where(alive, self.value(planner.beds.summary, left), 0.0)
         best = score.reshape(rows.size, self.k).argmax(axis=1)

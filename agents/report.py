@@ -87,28 +87,38 @@ def train_all(env_id: str, timesteps: int | None) -> tuple[dict[int, dict], dict
     return seeds, levers
 
 
-def ship(env_id: str, max_cycles: int) -> list[str]:
-    """Copy the training seeds' models into agents/models/<name>/ with their config and the
-    return each replays to on REPLAY_SEEDS (the replay test checks it)."""
+def ship_one(run: Path, name: str, env_id: str, max_cycles: int) -> str:
+    """Copy a run's model into agents/models/<name>/ with its config and the returns it
+    replays to on REPLAY_SEEDS (the replay test checks them)."""
     from agents.cli import policy_task
 
-    names = []
-    for seed in TRAINING_SEEDS:
-        run = ROOT / "runs" / f"ppo_{short(env_id)}_s{seed}"
-        name = model_name(env_id, seed)
-        folder = MODELS / name
-        folder.mkdir(parents=True, exist_ok=True)
-        shutil.copy(run / "model.zip", folder / "model.zip")
-        shutil.copy(run / "config.yml", folder / "config.yml")
-        episodes = policy_task(str(folder), env_id, list(REPLAY_SEEDS), max_cycles)
-        record = {"env": env_id, "seeds": list(REPLAY_SEEDS), "max_cycles": max_cycles,
-                  "returns": [round(e.episode_return, 6) for e in episodes]}  # fmt: skip
-        (folder / "record.yml").write_text(
-            "# Written by `make baselines`: the returns this model replays to. Re-record (run "
-            "make baselines)\n# whenever the dynamics change.\n" + yaml.safe_dump(record)
-        )
-        names.append(name)
-    return names
+    folder = MODELS / name
+    folder.mkdir(parents=True, exist_ok=True)
+    shutil.copy(run / "model.zip", folder / "model.zip")
+    shutil.copy(run / "config.yml", folder / "config.yml")
+    episodes = policy_task(str(folder), env_id, list(REPLAY_SEEDS), max_cycles)
+    record = {"env": env_id, "seeds": list(REPLAY_SEEDS), "max_cycles": max_cycles,
+              "returns": [round(e.episode_return, 6) for e in episodes]}  # fmt: skip
+    (folder / "record.yml").write_text(
+        "# Written by `make baselines`: the returns this model replays to. Re-record (run "
+        "make baselines)\n# whenever the dynamics change.\n" + yaml.safe_dump(record)
+    )
+    return name
+
+
+def ship(env_id: str, max_cycles: int) -> list[str]:
+    """The training seeds' models, shipped (:func:`ship_one`)."""
+    return [ship_one(ROOT / "runs" / f"ppo_{short(env_id)}_s{seed}", model_name(env_id, seed),
+                     env_id, max_cycles) for seed in TRAINING_SEEDS]  # fmt: skip
+
+
+def start_beds(seeds: list[int], bank_size: int = 16) -> int:
+    """How many of the env's bank of settled start beds ``seeds``' resets pick."""
+    from gymnasium.utils import seeding
+
+    from seg_env.beds import draw_start
+
+    return len({draw_start(seeding.np_random(s)[0], bank_size)[0] for s in seeds})
 
 
 def section(env_id: str, seeds: list[int], max_cycles: int, on: Backend,
@@ -172,14 +182,24 @@ def section(env_id: str, seeds: list[int], max_cycles: int, on: Backend,
     b_mean, b_half = harness.ci95(returns_of(episodes, best_schedule["policy"]))
     p_mean, p_half = harness.ci95(returns_of(episodes, best_ppo["policy"]))
     beats = p_mean - p_half > b_mean + b_half
+    lever = next((k for k, v in lever_names.items() if v == best_ppo["policy"]), None)
+    if lever is not None:  # ship the winning lever's model too, so the row runs by name
+        run = ROOT / "runs" / f"ppo_{name}_{lever}_s0"
+        shipped_best = ship_one(run, f"ppo-{task_word(env_id)}-{lever}-s0", env_id, max_cycles)
+    else:
+        shipped_best = best_ppo["policy"].removeprefix("ppo:")
+    posthoc = (f" The best PPO run is chosen on these evaluation seeds among the 3 training "
+               f"seeds and the 4 levers (a lever has one training seed): a choice made after "
+               "the fact, so the margin is optimistic. It is shipped as "
+               f"`{shipped_best}`.")  # fmt: skip
     if beats:
         verdict = (f"**PPO beats the best fixed schedule** by more than the CIs: "
                    f"`{best_ppo['policy']}` {best_ppo['return']} against "
-                   f"`{best_schedule['policy']}` {best_schedule['return']}.")  # fmt: skip
+                   f"`{best_schedule['policy']}` {best_schedule['return']}." + posthoc)  # fmt: skip
     else:
         verdict = (f"**PPO does not beat the best fixed schedule by more than the CIs**: its "
                    f"best, `{best_ppo['policy']}`, {best_ppo['return']} against "
-                   f"`{best_schedule['policy']}` {best_schedule['return']}.")  # fmt: skip
+                   f"`{best_schedule['policy']}` {best_schedule['return']}." + posthoc)  # fmt: skip
     low = by_name["random"]["_return"]
     top = next(r for r in rows if r["policy"].startswith(harness.ORACLE))
     fresh = next(r for r in rows if r["policy"].startswith("mpc:fresh"))
@@ -190,8 +210,11 @@ def section(env_id: str, seeds: list[int], max_cycles: int, on: Backend,
     text = (
         f"## {env_id}\n\n"
         f"Reward: {describe_reward(task_params(task_word(env_id)))} (`seg_env/task.py`).\n\n"
-        f"Evaluation: {len(seeds)} seeds {seeds[0]}..{seeds[-1]} (disjoint from the training "
-        f"seeds, which seed the training envs 0.., and the sweep's tuning seeds 20000..), "
+        f"Evaluation: {len(seeds)} seeds {seeds[0]}..{seeds[-1]} (seed numbers disjoint from "
+        "the training envs' (0..) and the sweep's tuning seeds (20000..); a reset takes its "
+        "start bed from the env's bank of 16 settled beds and its random stream from the "
+        f"seed, so these episodes start from {start_beds(seeds)} of the 16 beds that training "
+        "starts from too, with streams of their own), "
         f"{max_cycles} cycles, one episode each, as benchmark tasks of 8 seeds. Return: mean "
         "± 95 % CI (Student t), the median and the interquartile mean (IQM) over the seeds; "
         "gap: (return − random) / (clairvoyant mpc − random) of the means (above 1: better "
@@ -240,6 +263,8 @@ def main() -> None:
     started = time.perf_counter()
     seeds = harness.evaluation_seeds(args.seeds)
     on = Backend("local", threads=args.threads)
+    if MODELS.is_dir():  # the shipped set is exactly what this run ships
+        shutil.rmtree(MODELS)
     sections, beaten, reasons = [], [], []
     for env_id in ENV_IDS:
         text, beats, why = section(env_id, seeds, args.max_cycles, on, args.timesteps)

@@ -201,7 +201,8 @@ class VibratoryBedVectorEnv(TaskAttributes, VectorEnv):
         """Restore env ``i`` from a saved state (of either env)."""
         self.fork(state, [i])
 
-    def fork(self, state: dict[str, Any], indices: Any, keep_stream: bool = True) -> np.ndarray:
+    def fork(self, state: dict[str, Any], indices: Any, keep_stream: bool = True,
+             stream_key: int | None = None) -> np.ndarray:  # fmt: skip
         """Copy one saved state (``get_state`` of either env) into the envs ``indices`` at
         once (the arrays are assigned with numpy broadcasting: no loop over lattices) and
         return their observations.
@@ -211,7 +212,10 @@ class VibratoryBedVectorEnv(TaskAttributes, VectorEnv):
         ``keep_stream=False``: copy ``k`` gets the stream
         :func:`seg_env.engine.rng.fork_streams` derives from the source's stream state and the
         lattice index ``indices[k]``, and an ``np_random`` seeded with that stream state, so
-        that runs stay reproducible. The forked envs' episode step counts start at 0.
+        that runs stay reproducible; with ``stream_key`` every copy gets the one stream
+        derived from the source's stream state and that key instead (common random numbers
+        for candidates compared against each other, whatever lattices they sit in). The
+        forked envs' episode step counts start at 0.
         """
         check_env_state(state, self.scenario)
         rows = np.asarray(indices, np.int64).reshape(-1)
@@ -225,7 +229,8 @@ class VibratoryBedVectorEnv(TaskAttributes, VectorEnv):
             stream = None
             self._pending[rows] = [copy.deepcopy(state["np_random"])] * rows.size
         else:
-            stream = fork_streams(int(state["engine"]["rng"][0]), rows)
+            keys = rows if stream_key is None else np.full(rows.size, stream_key, np.int64)
+            stream = fork_streams(int(state["engine"]["rng"][0]), keys)
             self._pending[rows] = stream.astype(object)
         self.beds.load(rows, state["engine"], stream, potential=float(state["potential"]))
         self._elapsed[rows] = 0

@@ -44,13 +44,27 @@ def test_clairvoyant_forks_predict_the_env_exactly(task):
         assert np.array_equal(mine[key], theirs[key]), key
 
 
-def test_fresh_forks_do_not_copy_the_stream():
+@pytest.mark.parametrize("stream", ["fresh", "clairvoyant"])
+def test_an_mpc_episode_does_not_depend_on_its_batch(stream):
+    """A seed's return is the same alone and beside another seed (fresh forks draw one stream
+    per env from its own state, not from the lattice they land in)."""
+    alone = harness.run_policy(MPC("separation", k=4, horizon=2, stream=stream), "mpc",
+                               {"task": "separation"}, [10_001], 25)  # fmt: skip
+    pair = harness.run_policy(MPC("separation", k=4, horizon=2, stream=stream), "mpc",
+                              {"task": "separation"}, [10_000, 10_001], 25)  # fmt: skip
+    assert pair[1].episode_return == alone[0].episode_return
+
+
+def test_fresh_forks_share_one_stream_that_is_not_the_envs():
     venv = VibratoryBedVectorEnv(num_envs=1, max_episode_steps=200, task="mixing")
     venv.reset(seed=10_000)
-    planner = MPC("mixing", k=4, horizon=2, stream="fresh")
-    planner.plan(venv, np.ones(1, bool))
-    forks = planner.planner(venv, 1)
-    assert forks.get_state(0)["engine"]["rng"][0] != venv.get_state(0)["engine"]["rng"][0]
+    forks = VibratoryBedVectorEnv(num_envs=4, max_episode_steps=None, task="mixing")
+    state = venv.get_state(0)
+    forks.fork(state, [0, 1, 2, 3], keep_stream=False, stream_key=0)
+    streams = {int(forks.get_state(i)["engine"]["rng"][0]) for i in range(4)}
+    assert len(streams) == 1 and int(state["engine"]["rng"][0]) not in streams
+    forks.fork(state, [0, 1, 2, 3], keep_stream=False)  # without a key: one per lattice
+    assert len({int(forks.get_state(i)["engine"]["rng"][0]) for i in range(4)}) == 4
 
 
 def test_a_tiny_mpc_beats_random_on_a_fixed_seed():

@@ -70,12 +70,13 @@ class MPC:
 
     def bank(self, venv: Any) -> np.ndarray:
         """The schedules' steady profiles, as actions ``(b, n_zones)``."""
+        from agents.cli import task_of
         from agents.schedules import make_schedule, tuned_schedules
 
         base = venv.unwrapped
         rows = [np.full(base.n_zones, float(h)) for h in range(0, base.max_lift + 1)]
         tuned = [name for name, entry in tuned_schedules().items()
-                 if self.task.capitalize() in entry.get("env", "")]  # fmt: skip
+                 if task_of(entry["env"]) == self.task]  # fmt: skip
         for name in ("centre_peaked", "inverse", *tuned):
             schedule = make_schedule(name, venv)
             rows.append(np.asarray(schedule.lifts(0, np.zeros(1)), float))

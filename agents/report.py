@@ -17,6 +17,7 @@ For each v1 task:
 from __future__ import annotations
 
 import argparse
+import inspect
 import shutil
 import time
 from pathlib import Path
@@ -112,13 +113,22 @@ def ship(env_id: str, max_cycles: int) -> list[str]:
                      env_id, max_cycles) for seed in TRAINING_SEEDS]  # fmt: skip
 
 
-def start_beds(seeds: list[int], bank_size: int = 16) -> int:
-    """How many of the env's bank of settled start beds ``seeds``' resets pick."""
+def bank_size() -> int:
+    """The native vector env's default number of settled start beds."""
+    from seg_env.vector import VibratoryBedVectorEnv
+
+    return int(inspect.signature(VibratoryBedVectorEnv).parameters["bank_size"].default)
+
+
+def start_beds(seeds: list[int], size: int | None = None) -> int:
+    """How many of the env's bank of settled start beds (``size``, default
+    :func:`bank_size`) ``seeds``' resets pick."""
     from gymnasium.utils import seeding
 
     from seg_env.beds import draw_start
 
-    return len({draw_start(seeding.np_random(s)[0], bank_size)[0] for s in seeds})
+    size = bank_size() if size is None else size
+    return len({draw_start(seeding.np_random(s)[0], size)[0] for s in seeds})
 
 
 def section(env_id: str, seeds: list[int], max_cycles: int, on: Backend,
@@ -212,8 +222,9 @@ def section(env_id: str, seeds: list[int], max_cycles: int, on: Backend,
         f"Reward: {describe_reward(task_params(task_word(env_id)))} (`seg_env/task.py`).\n\n"
         f"Evaluation: {len(seeds)} seeds {seeds[0]}..{seeds[-1]} (seed numbers disjoint from "
         "the training envs' (0..) and the sweep's tuning seeds (20000..); a reset takes its "
-        "start bed from the env's bank of 16 settled beds and its random stream from the "
-        f"seed, so these episodes start from {start_beds(seeds)} of the 16 beds that training "
+        f"start bed from the env's bank of {bank_size()} settled beds and its random stream "
+        f"from the seed, so these episodes start from {start_beds(seeds)} of the {bank_size()} "
+        "beds that training "
         "starts from too, with streams of their own), "
         f"{max_cycles} cycles, one episode each, as benchmark tasks of 8 seeds. Return: mean "
         "± 95 % CI (Student t), the median and the interquartile mean (IQM) over the seeds; "

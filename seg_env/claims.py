@@ -315,7 +315,7 @@ SENSITIVITY = (
     ("max_speed", (4, 8, 16)),
     ("angle_of_repose", (12.0, 24.0, 48.0)),
     ("quiet_substeps", (2, 3, 6)),
-    ("fall", ("rigid", "synchronous")),
+    ("fall", ("rigid", "synchronous", "lowest_first")),
 )
 SENSITIVITY_SEEDS = CALIBRATION_SEEDS[:8]
 

@@ -47,6 +47,8 @@ UNIFORM_AMPLITUDE = 4
 SENSITIVITY = (("restitution", (0.25, 0.5, 1.0)), ("friction", (0.1, 0.2, 0.4)))
 #: The control run of the Calibration section: pile_small, h = 2, 100 cycles.
 ROLL_PROBE = ("pile_small", 2, 100)
+#: The mixed bed's control in the same table: fig14_medium, uniform h = 1, 100 cycles.
+MIXED_PROBE = (1, 100)
 
 
 def calibrated(name: str, **dynamics: float | str) -> Scenario:
@@ -377,17 +379,21 @@ def calibration(seeds: range, cycles: int) -> str:
     name, h, probe_cycles = ROLL_PROBE
     probe = f"`{name}`, uniform h = {h}, {probe_cycles} cycles"
     lines = ["## Calibration: the fall, the collisions, the lift profile", "",
-             "The paper's synchronous update and the rigid fall (docs/model.md, the last "
-             "section): "
+             "The paper's synchronous update, the rigid fall and the rigid fall taken exactly "
+             "lowest first (`lowest_first`, an experiment; docs/model.md, the last section): "
              f"median T_all of `fig14_medium` and `fig15_large` and Fig 12's split after "
-             f"{cycles} cycles, and the heap and roll (centre − wall tracer displacement) of "
-             f"the control run {probe}; calibration seeds {seeds.start}..{seeds.stop - 1}.", "",
+             f"{cycles} cycles, the heap and roll (centre − wall tracer displacement) of "
+             f"the control run {probe}, and the roll of `fig14_medium` under a uniform "
+             f"h = {MIXED_PROBE[0]} for {MIXED_PROBE[1]} cycles (the control that "
+             f"`tests/test_controls.py` holds to a row); calibration seeds "
+             f"{seeds.start}..{seeds.stop - 1}.", "",
              "| fall | fig14 T_all | fig15 T_all | fig12: lowest fifth "
-             "| fig12: two groups | control heap | control roll |",
-             "| --- | --- | --- | ---: | --- | ---: | ---: |"]  # fmt: skip
+             "| fig12: two groups | control heap | control roll | fig14 roll, h = 1 |",
+             "| --- | --- | --- | ---: | --- | ---: | ---: | ---: |"]  # fmt: skip
     variants = [
         ("synchronous (the paper's update)", {"fall": "synchronous"}),
         ("rigid (default)", {"fall": "rigid"}),
+        ("lowest_first (experiment)", {"fall": "lowest_first"}),
     ]
     for label, dynamics in variants:
         cells = []
@@ -398,8 +404,10 @@ def calibration(seeds: range, cycles: int) -> str:
         z = fig12_final_heights(seeds, cycles, **dynamics)
         heap, roll = roll_probe(seeds, **dynamics)
         split = "yes" if two_groups(z) else "no"
+        mixed = control_summary(calibrated("fig14_medium", **dynamics), *MIXED_PROBE[:1],
+                                seeds, MIXED_PROBE[1]).roll()  # fmt: skip
         lines.append(f"| {label} | {cells[0]} | {cells[1]} | {np.mean(z < 0.2):.0%} | "
-                     f"{split} | {heap:+.2f} | {roll:+.2f} |")  # fmt: skip
+                     f"{split} | {heap:+.2f} | {roll:+.2f} | {mixed:+.2f} |")  # fmt: skip
     lines += ["", "The collision parameters halved and doubled (the default in the middle): "
               f"median T_all of `fig14_medium` and the control run {probe}.", "",
               "| parameter | value | fig14 T_all | control heap | control roll |",
@@ -437,8 +445,10 @@ LIFT_ROWS = (
     ("fig14_medium", "wall_layer", "rigid"),
     ("fig14_medium", "parabolic", "rigid"),
     ("fig14_medium", "wall_layer", "synchronous"),
+    ("fig14_medium", "wall_layer", "lowest_first"),
     ("fig15_large", "wall_layer", "rigid"),
     ("fig15_large", "wall_layer", "synchronous"),
+    ("fig15_large", "wall_layer", "lowest_first"),
 )
 
 

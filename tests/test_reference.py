@@ -90,6 +90,7 @@ def test_kernels_match_the_reference_step_by_step(seed, width, small, friction, 
         (1009, {"fall": "synchronous"}),
         (1009, {"fall": "rigid"}),
         (1004, {"fall": "rigid"}),
+        (1004, {"fall": "lowest_first"}),
     ],
 )
 def test_full_settle_equals_settling_one_sub_step_at_a_time(seed, fall):
@@ -113,16 +114,20 @@ def test_full_settle_equals_settling_one_sub_step_at_a_time(seed, fall):
             assert np.array_equal(getattr(whole.state, key), getattr(stepwise.state, key)), key
 
 
-@pytest.mark.parametrize("seed", [1000, 1001, 1002])
-def test_rigid_fall_matches_the_reference(seed):
+@pytest.mark.parametrize(
+    ("seed", "fall"),
+    [(1000, "rigid"), (1001, "rigid"), (1002, "rigid"), (1000, "lowest_first"),
+     (1001, "lowest_first")],
+)  # fmt: skip
+def test_rigid_fall_matches_the_reference(seed, fall):
     data = scenario(18, 110, 0.2, 0.5)
-    data["dynamics"].update({"fall": "rigid"})
+    data["dynamics"].update({"fall": fall})
     sim = Simulation(load_scenario(data), seed=seed)
     rng = np.random.default_rng(seed)
     for cycle in range(3):
         ref = lift_both(sim, rng, cycle)
         for k in range(200):
-            active, _ = ref.substep_rigid()
+            active, _ = ref.step(fall)
             at_rest = settle(sim.state, sim._work, sim.scenario.dynamics, 1, 1)[2]
             assert_same(sim, ref, f"after sub-step {k} of cycle {cycle}")
             assert at_rest == (active == 0)
@@ -130,7 +135,7 @@ def test_rigid_fall_matches_the_reference(seed):
                 break
 
 
-@pytest.mark.parametrize("fall", ["rigid", "synchronous"])
+@pytest.mark.parametrize("fall", ["rigid", "synchronous", "lowest_first"])
 @pytest.mark.parametrize(
     ("species", "disk", "grains"),
     [
@@ -157,10 +162,7 @@ def test_the_support_rule_matches_the_reference(fall, species, disk, grains):
     ref = reference_of_state(state, sc)
     for k in range(300):
         at_rest = settle(state, work, sc.dynamics, 1, 1)[2]
-        if fall == "rigid":
-            ref.substep_rigid()
-        else:
-            ref.substep()
+        ref.step(fall)
         theirs = ref.to_state()
         for key in STATE_FIELDS:
             assert np.array_equal(getattr(state, key), getattr(theirs, key)), f"{key}, {k}"

@@ -13,7 +13,18 @@ from __future__ import annotations
 
 from numba import njit
 
-from seg_env.codes import DOWN2, FALL, N_DIRECTIONS, REST, ROLL_CELLS, SE, SW, VOID, WALL
+from seg_env.codes import (
+    DOWN2,
+    FALL,
+    FALL_LOWEST_FIRST,
+    N_DIRECTIONS,
+    REST,
+    ROLL_CELLS,
+    SE,
+    SW,
+    VOID,
+    WALL,
+)
 from seg_env.engine.jit import LEAF
 from seg_env.engine.rng import rand_below
 from seg_env.engine.steps import (
@@ -212,7 +223,9 @@ def substep_rigid(owner, counters, centre, kind, vdir, speed, rng, cells, ncells
        both are free (a grain landing on the top of another). When it
        moves, the particles on the neighbours of the cells it left (not moved, not queued) are
        queued in id order: at or above the current row in this pass, below it in the next.
-       Passes repeat while a queue is left.
+       Passes repeat while a queue is left. ``lowest_first`` (``FALL_LOWEST_FIRST``, an
+       experiment: docs/model.md) has one pass: a particle queued below the current row is
+       taken next, so the lowest queued particle always moves first.
     4. Collisions, in the order the particles were first taken, for those that did not move.
 
     ``flags``, ``heads``/``tails`` ((2, H), all -1 between sub-steps), ``move`` (the queue
@@ -239,113 +252,121 @@ def substep_rigid(owner, counters, centre, kind, vdir, speed, rng, cells, ncells
     n_visited = 0  # the visiting order overwrites active: every candidate is queued already
     n_moved = 0
     height = owner.shape[0]
+    exact = fall_mode == FALL_LOWEST_FIRST  # one pass, always the lowest queued row next
     while True:
         later = 0
-        for row in range(height):
-            while heads[which, row] >= 0:
-                p = heads[which, row]
-                heads[which, row] = link[p]
-                if link[p] < 0:
-                    tails[which, row] = -1
-                flags[p] &= ~PENDING
-                if (flags[p] & VISITED) == 0:
-                    flags[p] |= VISITED
-                    active[n_visited] = p
-                    n_visited += 1
-                r = centre[p, 0]
-                c = centre[p, 1]
-                par = r & 1
-                t = kind[p]
-                single = ncells[t] == 1
-                # the way down: the SW and SE steps, and the drop of two rows straight down
-                if single:  # read here: a helper handed arrays pays reference counting
-                    o_sw = owner[r - 1, c - 1 + par]
-                    o_se = owner[r - 1, c + par]
-                    free_sw = o_sw == VOID
-                    free_se = o_se == VOID
-                    if vdir[p] == REST:
-                        if not free_sw and not free_se:  # held (flows start at gathering)
-                            continue
-                        vdir[p] = FALL
-                        speed[p] = 0
-                    drop = (r >= 2 and owner[r - 2, c] == VOID and (free_sw or o_sw == WALL)
-                            and (free_se or o_se == WALL))  # fmt: skip
-                else:
-                    if vdir[p] == REST:
-                        go = rest_step(owner, p, r, c, par, t, now, lead, nlead, contact,
-                                       ncontact, side, extent, 0, 0)  # fmt: skip
-                        if go == STAY:
-                            continue
-                        start_moving(vdir, speed, p, go)
-                    free_sw = edge_vacant(owner, r, c, par, t, SW, lead, nlead)
-                    free_se = edge_vacant(owner, r, c, par, t, SE, lead, nlead)
-                    drop = vdir[p] == FALL and drop_free(owner, r, c, par, t, extent, lead, nlead)
-                d = vdir[p]
-                if d == FALL:  # straight down, or a diagonal (landing on a grain)
-                    if drop:
-                        step = DOWN2
-                    elif free_sw and free_se:
-                        step = SW if rand_below(rng, 2) == 0 else SE
-                    elif free_sw:
-                        step = SW
-                    elif free_se:
-                        step = SE
-                    else:
+        row = 0
+        while row < height:
+            if heads[which, row] < 0:
+                row += 1
+                continue
+            p = heads[which, row]
+            heads[which, row] = link[p]
+            if link[p] < 0:
+                tails[which, row] = -1
+            flags[p] &= ~PENDING
+            if (flags[p] & VISITED) == 0:
+                flags[p] |= VISITED
+                active[n_visited] = p
+                n_visited += 1
+            r = centre[p, 0]
+            c = centre[p, 1]
+            par = r & 1
+            t = kind[p]
+            single = ncells[t] == 1
+            # the way down: the SW and SE steps, and the drop of two rows straight down
+            if single:  # read here: a helper handed arrays pays reference counting
+                o_sw = owner[r - 1, c - 1 + par]
+                o_se = owner[r - 1, c + par]
+                free_sw = o_sw == VOID
+                free_se = o_se == VOID
+                if vdir[p] == REST:
+                    if not free_sw and not free_se:  # held (flows start at gathering)
                         continue
-                elif single:
-                    nr, nc = neighbour(r, c, d)
-                    if owner[nr, nc] != VOID:
+                    vdir[p] = FALL
+                    speed[p] = 0
+                drop = (r >= 2 and owner[r - 2, c] == VOID and (free_sw or o_sw == WALL)
+                        and (free_se or o_se == WALL))  # fmt: skip
+            else:
+                if vdir[p] == REST:
+                    go = rest_step(owner, p, r, c, par, t, now, lead, nlead, contact,
+                                   ncontact, side, extent, 0, 0)  # fmt: skip
+                    if go == STAY:
                         continue
-                    step = d
-                elif edge_vacant(owner, r, c, par, t, d, lead, nlead):
-                    step = d
+                    start_moving(vdir, speed, p, go)
+                free_sw = edge_vacant(owner, r, c, par, t, SW, lead, nlead)
+                free_se = edge_vacant(owner, r, c, par, t, SE, lead, nlead)
+                drop = vdir[p] == FALL and drop_free(owner, r, c, par, t, extent, lead, nlead)
+            d = vdir[p]
+            if d == FALL:  # straight down, or a diagonal (landing on a grain)
+                if drop:
+                    step = DOWN2
+                elif free_sw and free_se:
+                    step = SW if rand_below(rng, 2) == 0 else SE
+                elif free_sw:
+                    step = SW
+                elif free_se:
+                    step = SE
                 else:
                     continue
-                if single:
-                    nr, nc = neighbour(r, c, step)
-                    owner[r, c] = VOID
-                    owner[nr, nc] = p
-                    centre[p, 0] = nr
-                    centre[p, 1] = nc
-                    vdir[p], speed[p] = after_move(d, step, speed[p], max_speed)
+            elif single:
+                nr, nc = neighbour(r, c, d)
+                if owner[nr, nc] != VOID:
+                    continue
+                step = d
+            elif edge_vacant(owner, r, c, par, t, d, lead, nlead):
+                step = d
+            else:
+                continue
+            if single:
+                nr, nc = neighbour(r, c, step)
+                owner[r, c] = VOID
+                owner[nr, nc] = p
+                centre[p, 0] = nr
+                centre[p, 1] = nc
+                vdir[p], speed[p] = after_move(d, step, speed[p], max_speed)
+            else:
+                move_now(p, step, owner, centre, kind, vdir, speed, lead, nlead, trail,
+                         ntrail, max_speed)  # fmt: skip
+            flags[p] |= MOVED
+            n_moved += 1
+            # queue, in id order, the particles beside the cells just left (not moved, not
+            # queued): their support or their way may be free now; at or above this row in
+            # this pass, below it in the next
+            k = 0
+            back = row
+            for j in range(1 if single else ntrail[t, par, step]):
+                vr = r if single else r + trail[t, par, step, j, 0]
+                vc = c if single else c + trail[t, par, step, j, 1]
+                for e in range(N_DIRECTIONS):
+                    er, ec = neighbour(vr, vc, e)
+                    o = owner[er, ec]
+                    if o >= 0 and o != p and (flags[o] & (MOVED | PENDING | MARKED)) == 0:
+                        flags[o] |= MARKED
+                        woken[k] = o
+                        k += 1
+            for i in range(1, k):  # insertion sort: few ids
+                v = woken[i]
+                j = i - 1
+                while j >= 0 and woken[j] > v:
+                    woken[j + 1] = woken[j]
+                    j -= 1
+                woken[j + 1] = v
+            for i in range(k):
+                o = woken[i]
+                low = centre[o, 0] + extent[kind[o], centre[o, 0] & 1, 0]
+                q = which if (low >= row or exact) else 1 - which
+                later += q != which
+                back = min(back, low)
+                link[o] = -1
+                flags[o] = (flags[o] & ~MARKED) | PENDING
+                if heads[q, low] < 0:
+                    heads[q, low] = o
                 else:
-                    move_now(p, step, owner, centre, kind, vdir, speed, lead, nlead, trail,
-                             ntrail, max_speed)  # fmt: skip
-                flags[p] |= MOVED
-                n_moved += 1
-                # queue, in id order, the particles beside the cells just left (not moved, not
-                # queued): their support or their way may be free now; at or above this row in
-                # this pass, below it in the next
-                k = 0
-                for j in range(1 if single else ntrail[t, par, step]):
-                    vr = r if single else r + trail[t, par, step, j, 0]
-                    vc = c if single else c + trail[t, par, step, j, 1]
-                    for e in range(N_DIRECTIONS):
-                        er, ec = neighbour(vr, vc, e)
-                        o = owner[er, ec]
-                        if o >= 0 and o != p and (flags[o] & (MOVED | PENDING | MARKED)) == 0:
-                            flags[o] |= MARKED
-                            woken[k] = o
-                            k += 1
-                for i in range(1, k):  # insertion sort: few ids
-                    v = woken[i]
-                    j = i - 1
-                    while j >= 0 and woken[j] > v:
-                        woken[j + 1] = woken[j]
-                        j -= 1
-                    woken[j + 1] = v
-                for i in range(k):
-                    o = woken[i]
-                    low = centre[o, 0] + extent[kind[o], centre[o, 0] & 1, 0]
-                    q = which if low >= row else 1 - which
-                    later += q != which
-                    link[o] = -1
-                    flags[o] = (flags[o] & ~MARKED) | PENDING
-                    if heads[q, low] < 0:
-                        heads[q, low] = o
-                    else:
-                        link[tails[q, low]] = o
-                    tails[q, low] = o
+                    link[tails[q, low]] = o
+                tails[q, low] = o
+            if exact:
+                row = back  # lowest_first: a particle woken below goes next
         if later == 0:
             break
         which = 1 - which

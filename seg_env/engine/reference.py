@@ -284,9 +284,16 @@ class ReferenceLattice:
             return SW if sw else SE
         return -1
 
-    def substep_rigid(self) -> tuple[int, int]:
+    def step(self, fall: str) -> tuple[int, int]:
+        """One sub-step of ``dynamics.fall``'s update."""
+        if fall == "synchronous":
+            return self.substep()
+        return self.substep_rigid(lowest_first=fall == "lowest_first")
+
+    def substep_rigid(self, lowest_first: bool = False) -> tuple[int, int]:
         """The ``rigid`` fall: one at a time, lowest first, from a queue keyed by (pass, lowest
-        row, order of queueing); a move queues the particles beside the cells it left."""
+        row, order of queueing); a move queues the particles beside the cells it left.
+        ``lowest_first``: one pass, so the lowest queued particle always goes next."""
         self.counters[1] += 1
         now = self.counters[1]
         candidates = []
@@ -345,7 +352,7 @@ class ReferenceLattice:
                         for e in range(N_DIRECTIONS)}  # fmt: skip
             for q in sorted(o for o in touching if o >= 0 and o != p and o not in moved
                             and o not in queued):  # fmt: skip
-                push(q, pass_ if self.lowest(q) >= row else pass_ + 1)
+                push(q, pass_ if (self.lowest(q) >= row or lowest_first) else pass_ + 1)
         active = len(moved)
         before = {p: self.blocker_speed(p, self.vdir[p]) for p in visited
                   if p not in moved and self.vdir[p] != REST}  # fmt: skip
@@ -439,7 +446,7 @@ class ReferenceLattice:
                 self.centre[p] = (row, col)
                 self.vdir[p], self.speed[p] = FALL, 0
                 placed += 1
-            active, _ = self.substep_rigid() if fall == "rigid" else self.substep()
+            active, _ = self.step(fall)
             n += 1
             if placed >= len(queue) and active == 0:
                 break

@@ -119,7 +119,8 @@ def build_parser() -> argparse.ArgumentParser:
     rep.set_defaults(run=_reproduce)
     cross = sub.add_parser("crosscheck", help="the CA beside a DEM reference (needs seg_env[dem])")
     cross.add_argument("figure", nargs="?", default="all",
-                       choices=["fig12", "fig14", "fig15", "fig16", "all"])  # fmt: skip
+                       choices=["fig12", "fig14", "fig15", "fig16", "diffusion",
+                                "all"])  # fmt: skip
     cross.add_argument("--seeds", type=int, default=4, help="the first N test seeds")
     cross.add_argument("--max-cycles", type=int, default=200, help="cycle cap (censoring)")
     cross.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="processes")

@@ -10,6 +10,7 @@ never have every intruder at the surface are censored at the cycle cap ("> cap")
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 import time
@@ -24,10 +25,10 @@ import numpy as np
 from seg_env import metrics
 from seg_env.controls import centre_and_wall
 from seg_env.reproduce import median_censored, save_frame, sooner, two_groups
-from seg_env.scenario import load_scenario
+from seg_env.scenario import Scenario, load_scenario
 from seg_env.seeds import first_test_seeds
 
-FIGURES = ("fig12", "fig14", "fig15", "fig16")
+FIGURES = ("fig12", "fig14", "fig15", "fig16", "diffusion")
 MODELS = ("ca", "dem")
 AMPLITUDES = (1, 2, 3, 4, 5)
 #: bins of the convection picture: columns and rows of the container per arrow
@@ -376,6 +377,96 @@ def fig12_section(results: dict, seeds: range, cycles: int) -> str:
     return "\n".join(lines + [""])
 
 
+#: The diffusion comparison: taps of a bed of small grains, counted from DIFFUSION_SETTLE on
+#: (at most; a shorter run counts from its first quarter), tracers at least WALL_MARGIN cell
+#: widths from a wall at the start.
+DIFFUSION_TAPS = 40
+DIFFUSION_SETTLE = 10
+WALL_MARGIN = 5.0
+
+
+def small_bed() -> Scenario:
+    """``fig14_medium``'s container and small grains, poured without its intruders."""
+    sc = load_scenario("fig14_medium")
+    small = tuple(g for g in sc.particles if g.species == "small")
+    return dataclasses.replace(sc, name="fig14_small_grains", particles=small)
+
+
+def diffusion_run(spec: tuple[str, int, int, int]) -> tuple[float, float]:
+    """:func:`seg_env.metrics.lateral_spread` of one (model, h, seed, taps) run of
+    :func:`small_bed` under a uniform tap of h rows, x in cell widths from the left wall (the
+    DEM's x in mm times `D_LATTICE`; the CA's `physical_x` less the half cell of the wall)."""
+    model, h, seed, taps = spec
+    os.environ.setdefault("NUMBA_NUM_THREADS", "1")
+    bed = small_bed()
+    if model == "ca":
+        from seg_env.engine import Simulation
+
+        sim = Simulation(bed.with_profile(shape="uniform", amplitude=h), seed=seed)
+
+        def read() -> np.ndarray:
+            return metrics.physical_x(sim.snapshot()["particle_centre"]) - 0.5
+
+        def tap() -> None:
+            sim.run_cycle()
+    else:
+        from seg_env.dem import DemSimulation
+        from seg_env.dem.params import D_LATTICE
+
+        dem = DemSimulation(bed, seed=seed, wall_friction=0.0)
+
+        def read() -> np.ndarray:
+            return dem.positions().x * D_LATTICE
+
+        def tap() -> None:
+            dem.run_cycle(h)
+
+    x = [read()]
+    for _ in range(taps):
+        tap()
+        x.append(read())
+    x = np.array(x)
+    width = bed.container.width
+    inner = (x[0] > WALL_MARGIN) & (x[0] < width - WALL_MARGIN)
+    return metrics.lateral_spread(x, inner, min(DIFFUSION_SETTLE, taps // 4))
+
+
+def diffusion_section(seeds: range, cycles: int, jobs: int) -> str:
+    """The sideways motion of the grains of a bed without intruders in both models."""
+    taps = min(cycles, DIFFUSION_TAPS)
+    specs = [(m, h, s, taps) for m in MODELS for h in AMPLITUDES for s in seeds]
+    if jobs <= 1:
+        values = [diffusion_run(s) for s in specs]
+    else:
+        with ProcessPoolExecutor(max_workers=jobs) as pool:
+            values = list(pool.map(diffusion_run, specs))
+    got = dict(zip(specs, values, strict=True))
+
+    def mean(model: str, h: int, which: int) -> float:
+        return _nanmean([got[model, h, s, taps][which] for s in seeds])
+
+    settle = min(DIFFUSION_SETTLE, taps // 4)
+    lines = ["## Sideways motion of a bed without intruders", "",
+             f"`fig14_medium`'s 800 small grains poured without the intruders, tapped {taps} "
+             "times by a uniform lift of h rows (the CA) or with frictionless walls (the DEM); "
+             f"the grains that start at least {WALL_MARGIN:g} cell widths from a wall; means "
+             "over the seeds. *Step²*: the mean squared sideways step of one tap; *rate*: the "
+             f"mean squared sideways displacement from tap {settle} to tap {taps}, per tap "
+             "(a diffusion rate, without the rattling in one tap's step). Cell widths squared. "
+             "A measure other than a segregation time, for rules that would let a tapped bed "
+             "rearrange (docs/model.md, the last section).", "",
+             "| h | CA step² | DEM step² | CA rate | DEM rate |",
+             "| ---: | ---: | ---: | ---: | ---: |"]  # fmt: skip
+    for h in AMPLITUDES:
+        lines.append(f"| {h} | {mean('ca', h, 0):.4f} | {mean('dem', h, 0):.4f} | "
+                     f"{mean('ca', h, 1):.4f} | {mean('dem', h, 1):.4f} |")  # fmt: skip
+    still = all(mean("ca", h, 0) == 0.0 for h in AMPLITUDES)
+    lines += ["", ("The CA's grains do not move sideways at any h: its default fall lands a "
+                   "lifted bed of small grains exactly where it was lifted from."
+                   if still else "The CA's grains move sideways too."), ""]  # fmt: skip
+    return "\n".join(lines)
+
+
 def timing_section(cycles: int = 10) -> str:
     """Wall time per cycle of each model on `fig14_medium` (h = 3), in this process, one run."""
     from seg_env.dem import DemSimulation
@@ -439,6 +530,8 @@ def crosscheck(figures: list[str], seeds: int, cycles: int, out: Path, jobs: int
             parts.append(heap_section(results, name, chosen, cycles, images))
     if "fig12" in figures:
         parts.append(fig12_section(results, chosen, cycles))
+    if "diffusion" in figures:
+        parts.append(diffusion_section(chosen, cycles, jobs))
     parts.append(timing_section())
     out.mkdir(parents=True, exist_ok=True)
     path = out / "crosscheck.md"

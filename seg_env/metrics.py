@@ -6,6 +6,7 @@ every species other than ``small`` (species id 1).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -192,6 +193,23 @@ def physical_x(centre: np.ndarray) -> np.ndarray:
     the right); shape ``(N,)`` float64."""
     centre = np.asarray(centre)
     return centre[:, 1] + 0.5 * (centre[:, 0] & 1)
+
+
+def lateral_spread(x: np.ndarray, inner: np.ndarray, settle: int) -> tuple[float, float]:
+    """Sideways motion of tracers tapped ``T`` times, from their x positions ``x`` (shape
+    ``(T + 1, N)``, cell widths) and a mask ``inner`` of the ones to count: the mean squared
+    step per tap, and the mean squared displacement from tap ``settle`` to the last, per tap
+    (a diffusion rate, free of the rattling that one tap's step includes)."""
+    x = np.asarray(x, float)
+    inner = np.asarray(inner, bool)
+    taps = x.shape[0] - 1
+    if not 0 <= settle < taps:
+        raise ValueError(f"settle: got {settle!r}, expected 0 <= settle < {taps} taps")
+    if not inner.any():
+        return math.nan, math.nan
+    steps = np.diff(x[:, inner], axis=0)
+    drift = x[-1, inner] - x[settle, inner]
+    return float(np.mean(steps**2)), float(np.mean(drift**2)) / (taps - settle)
 
 
 def particle_cells(snapshot: Mapping[str, Any]) -> np.ndarray:

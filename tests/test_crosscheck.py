@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from seg_env import Simulation
-from seg_env.crosscheck import displacement_field
+from seg_env.crosscheck import diffusion_run, displacement_field
+from seg_env.metrics import lateral_spread
 
 
 def test_displacement_field_of_a_known_move():
@@ -31,15 +32,46 @@ def test_crosscheck_rejects_an_unknown_figure(tmp_path):
         crosscheck(["fig99"], 1, 2, tmp_path)
 
 
-def test_crosscheck_command_writes_the_document(tmp_path):
+def crosscheck_text(tmp_path, figure: str) -> str:
+    """``seg-env crosscheck FIGURE`` on one seed and two cycles; the document it wrote."""
     pytest.importorskip("pymunk")
     out = subprocess.run(
-        [sys.executable, "-m", "seg_env.cli", "crosscheck", "fig14", "--seeds", "1",
+        [sys.executable, "-m", "seg_env.cli", "crosscheck", figure, "--seeds", "1",
          "--max-cycles", "2", "--jobs", "1", "--out", str(tmp_path)],
         capture_output=True, text=True, timeout=600,
     )  # fmt: skip
     assert out.returncode == 0, out.stderr
-    text = (tmp_path / "crosscheck.md").read_text()
+    return (tmp_path / "crosscheck.md").read_text()
+
+
+def test_crosscheck_command_writes_the_document(tmp_path):
+    text = crosscheck_text(tmp_path, "fig14")
     assert "## Heap, flanks and convection: `fig14_medium`" in text
     assert "| DEM | wall contacts |" in text and "ms per cycle" in text
     assert (tmp_path / "images" / "crosscheck_fig14_medium_convection.png").exists()
+
+
+def test_lateral_spread_of_known_walks():
+    rng = np.random.default_rng(1000)
+    walk = np.cumsum(np.vstack([np.zeros((1, 4000)), rng.choice([-1.0, 1.0], (30, 4000))]), axis=0)
+    step2, rate = lateral_spread(walk, np.ones(4000, bool), 10)
+    assert step2 == 1.0 and abs(rate - 1.0) < 0.05  # a +-1 random walk diffuses at 1 per tap
+    drift = np.outer(np.arange(5.0), np.ones(3)) * 0.5  # every tracer 0.5 a tap, one way
+    assert lateral_spread(drift, np.ones(3, bool), 1) == (0.25, 1.5**2 / 3)  # 3 taps of drift
+    assert all(np.isnan(lateral_spread(drift, np.zeros(3, bool), 1)))
+    with pytest.raises(ValueError, match="settle"):
+        lateral_spread(drift, np.ones(3, bool), 4)
+
+
+def test_the_rigid_fall_lands_a_bed_of_small_grains_where_it_was():
+    """The CA's side of the diffusion table: a uniform lift of a poured bed without intruders
+    is a translation, so no grain moves sideways."""
+    assert diffusion_run(("ca", 2, 1000, 6)) == (0.0, 0.0)
+    assert diffusion_run(("ca", 3, 1001, 6)) == (0.0, 0.0)
+
+
+def test_crosscheck_diffusion_section(tmp_path):
+    text = crosscheck_text(tmp_path, "diffusion")
+    assert "## Sideways motion of a bed without intruders" in text
+    rows = [line for line in text.splitlines() if line.startswith("| ") and line[2].isdigit()]
+    assert len(rows) == 5 and all(float(r.split("|")[3]) > 0 for r in rows)  # DEM grains move

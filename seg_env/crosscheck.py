@@ -385,6 +385,11 @@ DIFFUSION_SETTLE = 10
 WALL_MARGIN = 5.0
 
 
+def one_thread() -> None:
+    """A worker process's numba threads: one (set before numba starts its threads)."""
+    os.environ.setdefault("NUMBA_NUM_THREADS", "1")
+
+
 def small_bed() -> Scenario:
     """``fig14_medium``'s container and small grains, poured without its intruders."""
     sc = load_scenario("fig14_medium")
@@ -397,7 +402,6 @@ def diffusion_run(spec: tuple[str, int, int, int]) -> tuple[float, float]:
     :func:`small_bed` under a uniform tap of h rows, x in cell widths from the left wall (the
     DEM's x in mm times `D_LATTICE`; the CA's `physical_x` less the half cell of the wall)."""
     model, h, seed, taps = spec
-    os.environ.setdefault("NUMBA_NUM_THREADS", "1")
     bed = small_bed()
     if model == "ca":
         from seg_env.engine import Simulation
@@ -438,7 +442,7 @@ def diffusion_section(seeds: range, cycles: int, jobs: int) -> str:
     if jobs <= 1:
         values = [diffusion_run(s) for s in specs]
     else:
-        with ProcessPoolExecutor(max_workers=jobs) as pool:
+        with ProcessPoolExecutor(max_workers=jobs, initializer=one_thread) as pool:
             values = list(pool.map(diffusion_run, specs))
     got = dict(zip(specs, values, strict=True))
 

@@ -62,6 +62,12 @@ class RunResult:
     seconds_per_cycle: float
 
 
+def one_thread() -> None:
+    """A worker process's numba threads: one (set before numba starts its threads; only in
+    the workers, never in the process that calls the runs)."""
+    os.environ.setdefault("NUMBA_NUM_THREADS", "1")
+
+
 def make_model(spec: RunSpec) -> Any:
     """The CA's `Simulation` or the DEM's `DemSimulation` of the run, and the lift to apply."""
     scenario = load_scenario(spec.scenario)
@@ -86,7 +92,6 @@ def step(model: Any, spec: RunSpec) -> None:
 
 def run(spec: RunSpec) -> RunResult:
     """Run ``spec`` and measure it (in a worker process)."""
-    os.environ.setdefault("NUMBA_NUM_THREADS", "1")
     model = make_model(spec)
     first = model.snapshot()
     t_all = None
@@ -119,7 +124,7 @@ def run_all(specs: list[RunSpec], jobs: int) -> dict[RunSpec, RunResult]:
     """Every run, in ``jobs`` processes (1: in this process), keyed by its spec."""
     if jobs <= 1:
         return {s: run(s) for s in specs}
-    with ProcessPoolExecutor(max_workers=jobs) as pool:
+    with ProcessPoolExecutor(max_workers=jobs, initializer=one_thread) as pool:
         return dict(zip(specs, pool.map(run, specs), strict=True))
 
 
@@ -383,11 +388,6 @@ def fig12_section(results: dict, seeds: range, cycles: int) -> str:
 DIFFUSION_TAPS = 40
 DIFFUSION_SETTLE = 10
 WALL_MARGIN = 5.0
-
-
-def one_thread() -> None:
-    """A worker process's numba threads: one (set before numba starts its threads)."""
-    os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 
 
 def small_bed() -> Scenario:

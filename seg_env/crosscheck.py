@@ -120,12 +120,18 @@ def run(spec: RunSpec) -> RunResult:
     )
 
 
+def map_runs(fn: Any, specs: list, jobs: int) -> dict:
+    """``{spec: fn(spec)}``, in ``jobs`` worker processes of one numba thread each (1: in
+    this process)."""
+    if jobs <= 1:
+        return {s: fn(s) for s in specs}
+    with ProcessPoolExecutor(max_workers=jobs, initializer=one_thread) as pool:
+        return dict(zip(specs, pool.map(fn, specs), strict=True))
+
+
 def run_all(specs: list[RunSpec], jobs: int) -> dict[RunSpec, RunResult]:
     """Every run, in ``jobs`` processes (1: in this process), keyed by its spec."""
-    if jobs <= 1:
-        return {s: run(s) for s in specs}
-    with ProcessPoolExecutor(max_workers=jobs, initializer=one_thread) as pool:
-        return dict(zip(specs, pool.map(run, specs), strict=True))
+    return map_runs(run, specs, jobs)
 
 
 def displacement_field(first: dict, last: dict, bins: tuple[int, int] = ARROW_BINS) -> tuple:
@@ -390,6 +396,12 @@ DIFFUSION_SETTLE = 10
 WALL_MARGIN = 5.0
 
 
+def settle_tap(taps: int) -> int:
+    """The tap from which the diffusion rate counts: ``DIFFUSION_SETTLE``, or the first
+    quarter of a shorter run."""
+    return min(DIFFUSION_SETTLE, taps // 4)
+
+
 def small_bed() -> Scenario:
     """``fig14_medium``'s container and small grains, poured without its intruders."""
     sc = load_scenario("fig14_medium")
@@ -432,24 +444,19 @@ def diffusion_run(spec: tuple[str, int, int, int]) -> tuple[float, float]:
     x = np.array(x)
     width = bed.container.width
     inner = (x[0] > WALL_MARGIN) & (x[0] < width - WALL_MARGIN)
-    return metrics.lateral_spread(x, inner, min(DIFFUSION_SETTLE, taps // 4))
+    return metrics.lateral_spread(x, inner, settle_tap(taps))
 
 
 def diffusion_section(seeds: range, cycles: int, jobs: int) -> str:
     """The sideways motion of the grains of a bed without intruders in both models."""
     taps = min(cycles, DIFFUSION_TAPS)
     specs = [(m, h, s, taps) for m in MODELS for h in AMPLITUDES for s in seeds]
-    if jobs <= 1:
-        values = [diffusion_run(s) for s in specs]
-    else:
-        with ProcessPoolExecutor(max_workers=jobs, initializer=one_thread) as pool:
-            values = list(pool.map(diffusion_run, specs))
-    got = dict(zip(specs, values, strict=True))
+    got = map_runs(diffusion_run, specs, jobs)
 
     def mean(model: str, h: int, which: int) -> float:
         return _nanmean([got[model, h, s, taps][which] for s in seeds])
 
-    settle = min(DIFFUSION_SETTLE, taps // 4)
+    settle = settle_tap(taps)
     lines = ["## Sideways motion of a bed without intruders", "",
              f"`fig14_medium`'s 800 small grains poured without the intruders, tapped {taps} "
              "times by a uniform lift of h rows (the CA) or with frictionless walls (the DEM); "

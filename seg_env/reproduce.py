@@ -404,8 +404,9 @@ def calibration(seeds: range, cycles: int) -> str:
         z = fig12_final_heights(seeds, cycles, **dynamics)
         heap, roll = roll_probe(seeds, **dynamics)
         split = "yes" if two_groups(z) else "no"
-        mixed = control_summary(calibrated("fig14_medium", **dynamics), *MIXED_PROBE[:1],
-                                seeds, MIXED_PROBE[1]).roll()  # fmt: skip
+        mixed_h, mixed_cycles = MIXED_PROBE
+        mixed = control_summary(calibrated("fig14_medium", **dynamics), mixed_h, seeds,
+                                mixed_cycles).roll()  # fmt: skip
         lines.append(f"| {label} | {cells[0]} | {cells[1]} | {np.mean(z < 0.2):.0%} | "
                      f"{split} | {heap:+.2f} | {roll:+.2f} | {mixed:+.2f} |")  # fmt: skip
     lines += ["", "The collision parameters halved and doubled (the default in the middle): "
@@ -424,8 +425,8 @@ def calibration(seeds: range, cycles: int) -> str:
         "",
         "The lift profile and the update against the amplitude (Fig 16): median T_all at "
         "each centre lift h, with each scenario's `wall_layer` profile and the smooth "
-        "`parabolic` one (same `edge_ratio`), in the rigid fall (the default) and in the "
-        "paper's synchronous update.",
+        "`parabolic` one (same `edge_ratio`), in the rigid fall (the default), in the "
+        "paper's synchronous update and in `lowest_first`.",
         "",
         "| scenario | profile | fall | h = 1 | h = 2 | h = 3 | h = 4 | h = 5 |",
         "| --- | --- | --- | --- | --- | --- | --- | --- |",

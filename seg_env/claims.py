@@ -31,7 +31,7 @@ from seg_env.reproduce import (
     median_value,
     t_all_times,
 )
-from seg_env.scenario import Scenario, load_scenario
+from seg_env.scenario import Dynamics, Scenario, load_scenario
 from seg_env.seeds import CALIBRATION_SEEDS, first_test_seeds
 
 #: Seeds per set of runs: a log-rank comparison needs at least 32 (issue #15).
@@ -184,16 +184,22 @@ class Claims:
     fig12: tuple[np.ndarray, np.ndarray]  # intruder heights / bed height at 0 and cycles
 
 
-def run_claims(seeds: int = CLAIM_SEEDS, cycles: int = CYCLES) -> Claims:
+def run_claims(seeds: int = CLAIM_SEEDS, cycles: int = CYCLES, **dynamics: float | str) -> Claims:
     """Make every run: fig14_medium under each of ``SHAPES`` and a uniform lift (h = 3),
-    fig15_large under its default profile, Fig 16's amplitudes and Fig 12."""
+    fig15_large under its default profile, Fig 16's amplitudes and Fig 12; ``dynamics``
+    overrides the scenarios' rule parameters (as ``fall="synchronous"``)."""
     chosen = first_test_seeds(seeds)
-    fig14 = load_scenario("fig14_medium")
+
+    def scenario(name: str) -> Scenario:
+        return load_scenario(name).with_dynamics(**dynamics)
+
+    fig14 = scenario("fig14_medium")
     shapes = {s: runs_of(with_shape(fig14, s), chosen, cycles) for s in (*SHAPES, "uniform")}
-    fig15 = runs_of(load_scenario("fig15_large"), chosen, cycles)
-    fig16 = {(name, h): t_all_times(load_scenario(name).with_profile(amplitude=h), chosen, cycles)
+    fig15 = runs_of(scenario("fig15_large"), chosen, cycles)
+    fig16 = {(name, h): t_all_times(scenario(name).with_profile(amplitude=h), chosen, cycles)
              for name in ("fig14_medium", "fig15_large") for h in AMPLITUDES}  # fmt: skip
-    z = [h for h, _ in map_seeds(partial(fig12_heights, checkpoints=(0, cycles)), chosen)]
+    z = [h for h, _ in map_seeds(partial(fig12_heights, checkpoints=(0, cycles), **dynamics),
+                                 chosen)]  # fmt: skip
     fig12 = (np.concatenate([h[0] for h in z]), np.concatenate([h[cycles] for h in z]))
     return Claims(chosen, cycles, shapes, fig15, fig16, fig12)
 
@@ -315,7 +321,7 @@ SENSITIVITY = (
     ("max_speed", (4, 8, 16)),
     ("angle_of_repose", (12.0, 24.0, 48.0)),
     ("quiet_substeps", (2, 3, 6)),
-    ("fall", ("rigid", "synchronous", "lowest_first")),
+    ("fall", ("rigid", "synchronous", "lowest_first", "synchronous_drop")),
 )
 SENSITIVITY_SEEDS = CALIBRATION_SEEDS[:8]
 
@@ -372,6 +378,52 @@ def sensitivity_markdown(rows: list[Sensitivity], seeds: range, cycles: int) -> 
                      f"{_t(r.fig15_t_all, cycles)} | {r.growth:+.1f} | "
                      f"{r.walls_minus_centre:+.2f} | {r.near_walls:.0%} | {r.fig12_upper:.0%} | "
                      f"{r.fig12_lowest:.0%} |")  # fmt: skip
+    return "\n".join(lines + [""])
+
+
+# ---------------------------------------------------------------- every fall (item 8)
+
+#: The values of ``dynamics.fall`` whose claims the report shows side by side.
+FALLS = ("rigid", "synchronous", "lowest_first", "synchronous_drop")
+
+
+def falls_markdown(by_fall: dict[str, Claims]) -> str:
+    """Item 8: the claims under each value of ``dynamics.fall``, one row each, on the same
+    test seeds (an evaluation: no parameter is chosen on it)."""
+    default = Dynamics.fall
+    any_run = next(iter(by_fall.values()))
+    s, cycles = any_run.seeds, any_run.cycles
+    lines = ["### 8. The claims under each fall", "",
+             f"The runs above repeated with each value of `dynamics.fall` (test seeds "
+             f"{s.start}..{s.stop - 1}, {cycles} cycles); docs/model.md says what each is. "
+             "Item 1: every shape's intruders up, convection, the spread of T_all and (the "
+             "growth) the median centre growth of each shape in rows; item 2: Fig 14's median "
+             "T_all and Fig 15 sooner; item 3: visible / near the walls, fig14_medium; item 4: "
+             "Fig 16's medium medians at h = 2..5 and its three conditions; item 5: the uniform "
+             "lift's centre − walls; item 6: Fig 12's lowest quarter and middle half at the end.",
+             "",
+             "| fall | 1: up, convects, ratio | 1: growth | 2: Fig 14 | 2: Fig 15 sooner "
+             "| 3: visible, walls | 4: Fig 16 medium | 4: holds | 5: uniform roll "
+             "| 6: lowest, middle |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]  # fmt: skip
+    for fall, c in by_fall.items():
+        rows, ratio, _ = profile_robustness(c)
+        shapes_ok = all(r.every_one_up == 1.0 and r.censored <= 0.1 and r.convects
+                        for r in rows) and ratio <= 2.0  # fmt: skip
+        growth = ", ".join(f"{r.growth:+.1f}" for r in rows)
+        m14, _, ok14 = fig14_time(c)
+        _, ok15 = fig15_sooner(c)
+        top = at_the_top(c)["fig14_medium"]
+        f16 = fig16(c)
+        medium = ", ".join(_t(f16.medians["fig14_medium", h], cycles) for h in (2, 3, 4, 5))
+        (um, _), ok_u = uniform_roll(c)
+        f12 = fig12(c)
+        label = f"`{fall}`" + (" (default)" if fall == default else "")
+        lines.append(f"| {label} | {_yes(shapes_ok)} (ratio {ratio:.2f}) | {growth} | "
+                     f"{_t(m14, cycles)} ({_yes(ok14)}) | {_yes(ok15)} | {top[0]:.0%}, "
+                     f"{top[1]:.0%} ({_yes(top[2])}) | {medium} | {_yes(f16.holds)} | "
+                     f"{um:+.2f} ({_yes(ok_u)}) | {f12.lowest[1]:.0%}, {f12.middle[1]:.0%} "
+                     f"({_yes(f12.holds)}) |")  # fmt: skip
     return "\n".join(lines + [""])
 
 
@@ -501,4 +553,6 @@ def report(seeds: int, cycles: int, images: Path) -> str:
               "![fig12 histograms](images/claims_fig12.png)", ""]  # fmt: skip
     lines.append(sensitivity_markdown(sensitivity(SENSITIVITY_SEEDS, cycles), SENSITIVITY_SEEDS,
                                       cycles))  # fmt: skip
+    by_fall = {f: c if f == Dynamics.fall else run_claims(seeds, cycles, fall=f) for f in FALLS}
+    lines.append(falls_markdown(by_fall))
     return "\n".join(lines)

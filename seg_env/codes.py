@@ -41,7 +41,7 @@ SMALL, MEDIUM, LARGE = 1, 2, 3
 BUILTIN_SPECIES = {"small": (SMALL, 0), "medium": (MEDIUM, 7), "large": (LARGE, 13)}
 
 # ``dynamics.fall`` as the kernels see it.
-FALL_SYNCHRONOUS, FALL_RIGID, FALL_LOWEST_FIRST = 0, 1, 2
+FALL_SYNCHRONOUS, FALL_RIGID, FALL_LOWEST_FIRST, FALL_SYNCHRONOUS_DROP = 0, 1, 2, 3
 
 SQRT3_HALF = math.sqrt(3.0) / 2.0
 THIRD_PI = math.pi / 3.0

@@ -409,15 +409,22 @@ def small_bed() -> Scenario:
     return dataclasses.replace(sc, name="fig14_small_grains", particles=small)
 
 
+#: The CA's values of ``dynamics.fall`` in the diffusion comparison (the default first).
+DIFFUSION_FALLS = ("rigid", "synchronous", "lowest_first", "synchronous_drop")
+
+
 def diffusion_run(spec: tuple[str, int, int, int]) -> tuple[float, float]:
     """:func:`seg_env.metrics.lateral_spread` of one (model, h, seed, taps) run of
     :func:`small_bed` under a uniform tap of h rows, x in cell widths from the left wall (the
-    DEM's x in mm times `D_LATTICE`; the CA's `physical_x` less the half cell of the wall)."""
+    DEM's x in mm times `D_LATTICE`; the CA's `physical_x` less the half cell of the wall).
+    ``model``: ``"dem"``, ``"ca"`` (the default fall) or ``"ca:<fall>"``."""
     model, h, seed, taps = spec
     bed = small_bed()
-    if model == "ca":
+    if model.startswith("ca"):
         from seg_env.engine import Simulation
 
+        if ":" in model:
+            bed = bed.with_dynamics(fall=model.split(":", 1)[1])
         sim = Simulation(bed.with_profile(shape="uniform", amplitude=h), seed=seed)
 
         def read() -> np.ndarray:
@@ -450,7 +457,8 @@ def diffusion_run(spec: tuple[str, int, int, int]) -> tuple[float, float]:
 def diffusion_section(seeds: range, cycles: int, jobs: int) -> str:
     """The sideways motion of the grains of a bed without intruders in both models."""
     taps = min(cycles, DIFFUSION_TAPS)
-    specs = [(m, h, s, taps) for m in MODELS for h in AMPLITUDES for s in seeds]
+    models = ("dem", *(f"ca:{f}" for f in DIFFUSION_FALLS))
+    specs = [(m, h, s, taps) for m in models for h in AMPLITUDES for s in seeds]
     got = map_runs(diffusion_run, specs, jobs)
 
     def mean(model: str, h: int, which: int) -> float:
@@ -465,17 +473,29 @@ def diffusion_section(seeds: range, cycles: int, jobs: int) -> str:
              f"mean squared sideways displacement from tap {settle} to tap {taps}, per tap "
              "(a diffusion rate, without the rattling in one tap's step). Cell widths squared. "
              "A measure other than a segregation time, for rules that would let a tapped bed "
-             "rearrange (docs/model.md, the last section).", "",
-             "| h | CA step² | DEM step² | CA rate | DEM rate |",
-             "| ---: | ---: | ---: | ---: | ---: |"]  # fmt: skip
-    for h in AMPLITUDES:
-        lines.append(f"| {h} | {mean('ca', h, 0):.4f} | {mean('dem', h, 0):.4f} | "
-                     f"{mean('ca', h, 1):.4f} | {mean('dem', h, 1):.4f} |")  # fmt: skip
-    still = all(mean("ca", h, 0) == 0.0 for h in AMPLITUDES)
-    lines += ["", ("The CA's grains do not move sideways at any h: its default fall lands a "
-                   "lifted bed of small grains exactly where it was lifted from."
-                   if still else "The CA's grains move sideways too."), ""]  # fmt: skip
-    return "\n".join(lines)
+             "rearrange (docs/model.md, the last sections). The CA under each value of "
+             f"`dynamics.fall` (`{DIFFUSION_FALLS[0]}` is the default).", ""]  # fmt: skip
+    for which, title in ((0, "step²"), (1, "rate")):
+        lines += [f"| h | DEM {title} | " + " | ".join(f"CA `{f}`" for f in DIFFUSION_FALLS)
+                  + " |", "| ---: | ---: |" + " ---: |" * len(DIFFUSION_FALLS)]  # fmt: skip
+        for h in AMPLITUDES:
+            lines.append(f"| {h} | {mean('dem', h, which):.4f} | "
+                         + " | ".join(f"{mean(f'ca:{f}', h, which):.4f}"
+                                      for f in DIFFUSION_FALLS) + " |")  # fmt: skip
+        lines.append("")
+    for f in DIFFUSION_FALLS:
+        ratios = [mean(f"ca:{f}", h, 0) / mean("dem", h, 0) for h in AMPLITUDES]
+        if all(r == 0.0 for r in ratios):
+            lines.append(
+                f"- `{f}`: the grains do not move sideways at any h; the lifted bed "
+                "of small grains lands exactly where it was lifted from."
+            )
+        else:
+            lines.append(
+                f"- `{f}`: step² {min(ratios):.2g} to {max(ratios):.2g} times the "
+                "DEM's over h = " + f"{AMPLITUDES[0]}..{AMPLITUDES[-1]}."
+            )
+    return "\n".join(lines + [""])
 
 
 def timing_section(cycles: int = 10) -> str:

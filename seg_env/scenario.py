@@ -21,7 +21,7 @@ from seg_env.lattice import disk_axial, disk_row_widths
 
 PROFILE_SHAPES = ("uniform", "wall_layer", "parabolic", "linear", "cosine")
 INITIAL_METHODS = ("pour", "layered", "explicit")
-FALL_MODES = ("synchronous", "rigid", "lowest_first")
+FALL_MODES = ("synchronous", "rigid", "lowest_first", "synchronous_drop")
 
 
 def scenario_dir() -> Path:

@@ -3,6 +3,7 @@ numbers as the Claims section of docs/reproduction.md. One set of runs (about 30
 every test. The claims the model does not meet yet are strict expected failures that carry
 the measured value, so that a change that brings one back shows."""
 
+import numpy as np
 import pytest
 
 from seg_env import claims
@@ -101,14 +102,25 @@ def test_fig12_keeps_a_bottom_group_and_empties_the_middle(runs):
     assert f.lowest[1] >= 0.1 and f.middle[1] <= 0.5 * f.middle[0], f
 
 
+def test_run_claims_applies_its_dynamics_to_every_set_of_runs():
+    default = claims.run_claims(seeds=1, cycles=6)
+    other = claims.run_claims(seeds=1, cycles=6, fall="synchronous")
+    for a, b in ((default.fig15[0], other.fig15[0]), (default.shapes["linear"][0],
+                                                      other.shapes["linear"][0])):  # fmt: skip
+        assert not np.array_equal(a.last["particle_centre"], b.last["particle_centre"])
+    assert not np.array_equal(default.fig12[1], other.fig12[1])
+
+
 def test_claims_report_writes_its_tables_and_pictures(tmp_path, monkeypatch):
     small = claims.run_claims(seeds=2, cycles=20)
-    monkeypatch.setattr(claims, "run_claims", lambda seeds, cycles: small)
+    monkeypatch.setattr(claims, "run_claims", lambda seeds, cycles, **dynamics: small)
     rows = [claims.sensitivity_row("friction", v, range(1), 10) for v in (0.1, 0.2)]
     monkeypatch.setattr(claims, "sensitivity", lambda seeds, cycles: rows)
     text = claims.report(2, 20, tmp_path)
     assert "| `friction` | 0.2 (default) |" in text and "| `friction` | 0.1 |" in text
     assert "### 1. The lift profile's shape" in text and "log-rank" in text
+    assert "### 8. The claims under each fall" in text
+    assert all(f"| `{fall}`" in text for fall in claims.FALLS)
     assert (tmp_path / "claims_convection.png").exists()
     assert (tmp_path / "claims_fig12.png").exists()
 

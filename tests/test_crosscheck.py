@@ -68,10 +68,20 @@ def test_the_rigid_fall_lands_a_bed_of_small_grains_where_it_was():
     is a translation, so no grain moves sideways."""
     assert diffusion_run(("ca", 2, 1000, 6)) == (0.0, 0.0)
     assert diffusion_run(("ca", 3, 1001, 6)) == (0.0, 0.0)
+    assert diffusion_run(("ca:rigid", 3, 1001, 6)) == (0.0, 0.0)
+
+
+def test_the_synchronous_fall_with_drops_moves_grains_sideways_more_at_higher_lifts():
+    """``synchronous_drop``'s bed unzips from the bottom as it falls, so a tapped bed
+    rearranges: grains move sideways, more under a higher lift."""
+    low = [diffusion_run(("ca:synchronous_drop", 1, s, 8))[0] for s in (1000, 1001)]
+    high = [diffusion_run(("ca:synchronous_drop", 5, s, 8))[0] for s in (1000, 1001)]
+    assert 0.0 < np.mean(low) < np.mean(high)
 
 
 def test_crosscheck_diffusion_section(tmp_path):
     text = crosscheck_text(tmp_path, "diffusion")
     assert "## Sideways motion of a bed without intruders" in text
     rows = [line for line in text.splitlines() if line.startswith("| ") and line[2].isdigit()]
-    assert len(rows) == 5 and all(float(r.split("|")[3]) > 0 for r in rows)  # DEM grains move
+    assert len(rows) == 10 and all(float(r.split("|")[2]) > 0 for r in rows[:5])  # DEM's move
+    assert "| h | DEM step² | CA `rigid` |" in text and "CA `synchronous_drop`" in text

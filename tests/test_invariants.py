@@ -9,6 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from seg_env import Simulation, load_scenario
+from seg_env.scenario import FALL_MODES
 
 WIDTH = SMALL_MIXED["container"]["width"]
 HEADROOM = SMALL_MIXED["container"]["headroom"]
@@ -60,9 +61,9 @@ def test_invariants_over_a_long_run_of_the_paper_scenario():
 
 @settings(deadline=None, max_examples=30)
 @given(seed=st.integers(1000, 1003),
-       dynamics=st.sampled_from([{"fall": "rigid"}, {"fall": "synchronous"}]),
+       dynamics=st.sampled_from([{"fall": f} for f in FALL_MODES]),
        profiles=st.lists(lift_profiles, min_size=1, max_size=5))  # fmt: skip
-def test_invariants_hold_with_either_fall(seed, dynamics, profiles):
+def test_invariants_hold_with_every_fall(seed, dynamics, profiles):
     data = copy.deepcopy(SMALL_MIXED)
     data["dynamics"] = dynamics
     sim = Simulation(load_scenario(data), seed=seed)

@@ -91,6 +91,7 @@ def test_kernels_match_the_reference_step_by_step(seed, width, small, friction, 
         (1009, {"fall": "rigid"}),
         (1004, {"fall": "rigid"}),
         (1004, {"fall": "lowest_first"}),
+        (1005, {"fall": "synchronous_drop"}),
     ],
 )
 def test_full_settle_equals_settling_one_sub_step_at_a_time(seed, fall):
@@ -117,9 +118,12 @@ def test_full_settle_equals_settling_one_sub_step_at_a_time(seed, fall):
 @pytest.mark.parametrize(
     ("seed", "fall"),
     [(1000, "rigid"), (1001, "rigid"), (1002, "rigid"), (1000, "lowest_first"),
-     (1001, "lowest_first")],
+     (1001, "lowest_first"), (1000, "synchronous_drop"), (1001, "synchronous_drop"),
+     (1002, "synchronous_drop")],
 )  # fmt: skip
-def test_rigid_fall_matches_the_reference(seed, fall):
+def test_the_other_falls_match_the_reference(seed, fall):
+    """The rigid fall, its exact order and the synchronous update with drops (the paper's
+    own update is checked above, with its collisions)."""
     data = scenario(18, 110, 0.2, 0.5)
     data["dynamics"].update({"fall": fall})
     sim = Simulation(load_scenario(data), seed=seed)
@@ -135,7 +139,7 @@ def test_rigid_fall_matches_the_reference(seed, fall):
                 break
 
 
-@pytest.mark.parametrize("fall", ["rigid", "synchronous", "lowest_first"])
+@pytest.mark.parametrize("fall", ["rigid", "synchronous", "lowest_first", "synchronous_drop"])
 @pytest.mark.parametrize(
     ("species", "disk", "grains"),
     [

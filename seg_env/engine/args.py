@@ -19,7 +19,13 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from seg_env.codes import FALL_LOWEST_FIRST, FALL_RIGID, FALL_SYNCHRONOUS, SQRT3_HALF
+from seg_env.codes import (
+    FALL_LOWEST_FIRST,
+    FALL_RIGID,
+    FALL_SYNCHRONOUS,
+    FALL_SYNCHRONOUS_DROP,
+    SQRT3_HALF,
+)
 from seg_env.engine.templates import ShapeTables
 from seg_env.scenario import Dynamics
 
@@ -33,7 +39,8 @@ REPOSE_WINDOWS = range(4, 17)  # columns a surface grain looks ahead to judge th
 
 def fall_code(dyn: Dynamics) -> int:
     """The kernels' code for ``dynamics.fall``."""
-    codes = {"rigid": FALL_RIGID, "lowest_first": FALL_LOWEST_FIRST}
+    codes = {"rigid": FALL_RIGID, "lowest_first": FALL_LOWEST_FIRST,
+             "synchronous_drop": FALL_SYNCHRONOUS_DROP}  # fmt: skip
     return codes.get(dyn.fall, FALL_SYNCHRONOUS)
 
 

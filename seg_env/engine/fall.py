@@ -6,7 +6,8 @@ per-particle loop costs numba's reference counting on every use (measured: half 
 - :func:`substep_rigid`, the default: particles move one at a time, lowest first, into cells
   free at that moment; straight down is a drop of two rows (a vertical lattice vector).
 - :func:`substep`, the paper's synchronous update: moves claim cells vacant at the start of
-  the sub-step; straight down is a random SW or SE step.
+  the sub-step; straight down is a random SW or SE step, or in ``synchronous_drop`` the drop
+  of two rows when its way is open.
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ from seg_env.codes import (
     DOWN2,
     FALL,
     FALL_LOWEST_FIRST,
+    FALL_SYNCHRONOUS_DROP,
     N_DIRECTIONS,
     REST,
     ROLL_CELLS,
@@ -115,12 +117,17 @@ def substep(owner, counters, centre, kind, vdir, speed, rng, cells, ncells, lead
     3. In that order each picks its move; a move is possible when every cell it enters was
        vacant at the start of the sub-step, and won when none was claimed earlier in this
        sub-step. A blocked move is a collision; a lost conflict leaves the particle as it was.
-       FALL picks SW or SE at random when both are possible.
+       FALL picks SW or SE at random when both are possible. ``synchronous_drop``
+       (``FALL_SYNCHRONOUS_DROP``, an experiment: docs/model.md): FALL is first the drop of
+       two rows when its way is open at the start of the sub-step (:func:`drop_free`); it
+       claims its new cells, like every move here (a block of grains that falls together
+       keeps its shape); with the drop blocked, as above.
     4. All won moves are applied, with the speed rule (:func:`after_move`).
     """
     n_active = shuffled_candidates(owner, centre, kind, vdir, speed, rng, ncells, lead, nlead,
                                    extent, contact, ncontact, side, flow_window, flow_drop, awake,
                                    active, now, True)  # fmt: skip
+    drops = fall_mode == FALL_SYNCHRONOUS_DROP
     for i in range(n_active):
         p = active[i]
         move[i] = -1
@@ -138,7 +145,9 @@ def substep(owner, counters, centre, kind, vdir, speed, rng, cells, ncells, lead
             else:
                 free_sw = edge_vacant(owner, r, c, par, t, SW, lead, nlead)
                 free_se = edge_vacant(owner, r, c, par, t, SE, lead, nlead)
-            if free_sw and free_se:
+            if drops and drop_free(owner, r, c, par, t, extent, lead, nlead):
+                step = DOWN2
+            elif free_sw and free_se:
                 step = SW if rand_below(rng, 2) == 0 else SE
             elif free_sw:
                 step = SW

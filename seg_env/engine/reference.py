@@ -231,7 +231,9 @@ class ReferenceLattice:
             ideal = 2.0 * normal - incoming + N_DIRECTIONS / 2.0
         self.vdir[p], self.speed[p] = self.rebound(ideal), new_speed
 
-    def substep(self) -> tuple[int, int]:
+    def substep(self, drops: bool = False) -> tuple[int, int]:
+        """The synchronous update; ``drops``: ``synchronous_drop``, where FALL is first the
+        drop of two rows when its way is open, claiming its new cells."""
         self.counters[1] += 1
         active = []
         for p in range(len(self.centre)):
@@ -252,7 +254,9 @@ class ReferenceLattice:
             d = self.vdir[p]
             if d == FALL:
                 sw, se = self.free(p, SW), self.free(p, SE)
-                if sw and se:
+                if drops and self.can_drop(p):
+                    step = DOWN2
+                elif sw and se:
                     step = SW if self.stream.rand_below(2) == 0 else SE
                 elif sw or se:
                     step = SW if sw else SE
@@ -286,8 +290,8 @@ class ReferenceLattice:
 
     def step(self, fall: str) -> tuple[int, int]:
         """One sub-step of ``dynamics.fall``'s update."""
-        if fall == "synchronous":
-            return self.substep()
+        if fall in ("synchronous", "synchronous_drop"):
+            return self.substep(drops=fall == "synchronous_drop")
         return self.substep_rigid(lowest_first=fall == "lowest_first")
 
     def substep_rigid(self, lowest_first: bool = False) -> tuple[int, int]:

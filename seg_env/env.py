@@ -125,6 +125,9 @@ class VibratoryBedEnv(TaskAttributes, gym.Env):
 
     ## Version History
 
+    - v1, engine rules part 3: `dynamics.fall` accepts two experimental updates,
+      `lowest_first` and `synchronous_drop` (docs/model.md); the default, `rigid`, and so
+      the default dynamics, are unchanged bit for bit.
     - v1, engine rules part 3: `dynamics.fall_jitter` is removed (it was 0, off, by default,
       so the default dynamics are unchanged bit for bit; a scenario naming it is refused).
     - v1, engine rules part 2: surface flow (a held grain or disk on a slope steeper than

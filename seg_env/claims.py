@@ -31,7 +31,7 @@ from seg_env.reproduce import (
     median_value,
     t_all_times,
 )
-from seg_env.scenario import Dynamics, Scenario, load_scenario
+from seg_env.scenario import FALL_MODES, Dynamics, Scenario, load_scenario
 from seg_env.seeds import CALIBRATION_SEEDS, first_test_seeds
 
 #: Seeds per set of runs: a log-rank comparison needs at least 32 (issue #15).
@@ -321,7 +321,7 @@ SENSITIVITY = (
     ("max_speed", (4, 8, 16)),
     ("angle_of_repose", (12.0, 24.0, 48.0)),
     ("quiet_substeps", (2, 3, 6)),
-    ("fall", ("rigid", "synchronous", "lowest_first", "synchronous_drop")),
+    ("fall", FALL_MODES),
 )
 SENSITIVITY_SEEDS = CALIBRATION_SEEDS[:8]
 
@@ -383,8 +383,9 @@ def sensitivity_markdown(rows: list[Sensitivity], seeds: range, cycles: int) -> 
 
 # ---------------------------------------------------------------- every fall (item 8)
 
-#: The values of ``dynamics.fall`` whose claims the report shows side by side.
-FALLS = ("rigid", "synchronous", "lowest_first", "synchronous_drop")
+#: Every value of ``dynamics.fall``, the default first: the report shows their claims side by
+#: side.
+FALLS = FALL_MODES
 
 
 def falls_markdown(by_fall: dict[str, Claims]) -> str:
@@ -395,19 +396,19 @@ def falls_markdown(by_fall: dict[str, Claims]) -> str:
     s, cycles = any_run.seeds, any_run.cycles
     lines = ["### 8. The claims under each fall", "",
              f"The runs above repeated with each value of `dynamics.fall` (test seeds "
-             f"{s.start}..{s.stop - 1}, {cycles} cycles); docs/model.md says what each is. "
-             "Item 1: every shape's intruders up, convection, the spread of T_all and (the "
-             "growth) the median centre growth of each shape in rows; item 2: Fig 14's median "
-             "T_all and Fig 15 sooner; item 3: visible / near the walls, fig14_medium; item 4: "
-             "Fig 16's medium medians at h = 2..5 and its three conditions; item 5: the uniform "
-             "lift's centre − walls; item 6: Fig 12's lowest quarter and middle half at the end.",
-             "",
-             "| fall | 1: up, convects, ratio | 1: growth | 2: Fig 14 | 2: Fig 15 sooner "
-             "| 3: visible, walls | 4: Fig 16 medium | 4: holds | 5: uniform roll "
-             "| 6: lowest, middle |",
-             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]  # fmt: skip
+             f"{s.start}..{s.stop - 1}, {cycles} cycles; each fall pours its own start beds, "
+             "since the pour falls by the same rule); docs/model.md says what each is. Item 1: "
+             "every shape's intruders up with at most 10 % censored, each convecting, the "
+             "spread of T_all; the median centre growth of each shape (rows; at least 2) and "
+             "the item's verdict with it; item 2: Fig 14's median T_all and Fig 15 sooner; "
+             "item 3: visible / near the walls, fig14_medium; item 4: Fig 16's medians at "
+             "h = 2..5 and its three conditions; item 5: the uniform lift's centre − walls; "
+             "item 6: Fig 12's upper quarter, lowest quarter and middle half at the end.", "",
+             "| fall | 1: up, convects, ratio | 1: growth | 1 | 2: Fig 14 | 2: Fig 15 sooner "
+             "| 3: visible, walls | 4: Fig 16 medium | 4: Fig 16 large | 4 | 5: uniform roll "
+             "| 6: upper, lowest, middle |", "|" + " --- |" * 12]  # fmt: skip
     for fall, c in by_fall.items():
-        rows, ratio, _ = profile_robustness(c)
+        rows, ratio, ok1 = profile_robustness(c)
         shapes_ok = all(r.every_one_up == 1.0 and r.censored <= 0.1 and r.convects
                         for r in rows) and ratio <= 2.0  # fmt: skip
         growth = ", ".join(f"{r.growth:+.1f}" for r in rows)
@@ -415,15 +416,16 @@ def falls_markdown(by_fall: dict[str, Claims]) -> str:
         _, ok15 = fig15_sooner(c)
         top = at_the_top(c)["fig14_medium"]
         f16 = fig16(c)
-        medium = ", ".join(_t(f16.medians["fig14_medium", h], cycles) for h in (2, 3, 4, 5))
+        medium, large = (", ".join(_t(f16.medians[n, h], cycles) for h in (2, 3, 4, 5))
+                         for n in ("fig14_medium", "fig15_large"))  # fmt: skip
         (um, _), ok_u = uniform_roll(c)
         f12 = fig12(c)
         label = f"`{fall}`" + (" (default)" if fall == default else "")
         lines.append(f"| {label} | {_yes(shapes_ok)} (ratio {ratio:.2f}) | {growth} | "
-                     f"{_t(m14, cycles)} ({_yes(ok14)}) | {_yes(ok15)} | {top[0]:.0%}, "
-                     f"{top[1]:.0%} ({_yes(top[2])}) | {medium} | {_yes(f16.holds)} | "
-                     f"{um:+.2f} ({_yes(ok_u)}) | {f12.lowest[1]:.0%}, {f12.middle[1]:.0%} "
-                     f"({_yes(f12.holds)}) |")  # fmt: skip
+                     f"{_yes(ok1)} | {_t(m14, cycles)} ({_yes(ok14)}) | {_yes(ok15)} | "
+                     f"{top[0]:.0%}, {top[1]:.0%} ({_yes(top[2])}) | {medium} | {large} | "
+                     f"{_yes(f16.holds)} | {um:+.2f} ({_yes(ok_u)}) | {f12.upper[1]:.0%}, "
+                     f"{f12.lowest[1]:.0%}, {f12.middle[1]:.0%} ({_yes(f12.holds)}) |")  # fmt: skip
     return "\n".join(lines + [""])
 
 

@@ -25,7 +25,7 @@ import numpy as np
 from seg_env import metrics
 from seg_env.controls import centre_and_wall
 from seg_env.reproduce import median_censored, save_frame, sooner, two_groups
-from seg_env.scenario import Scenario, load_scenario
+from seg_env.scenario import FALL_MODES, Scenario, load_scenario
 from seg_env.seeds import first_test_seeds
 
 FIGURES = ("fig12", "fig14", "fig15", "fig16", "diffusion")
@@ -409,8 +409,9 @@ def small_bed() -> Scenario:
     return dataclasses.replace(sc, name="fig14_small_grains", particles=small)
 
 
-#: The CA's values of ``dynamics.fall`` in the diffusion comparison (the default first).
-DIFFUSION_FALLS = ("rigid", "synchronous", "lowest_first", "synchronous_drop")
+#: The CA's values of ``dynamics.fall`` in the diffusion comparison: every one, the default
+#: first.
+DIFFUSION_FALLS = FALL_MODES
 
 
 def diffusion_run(spec: tuple[str, int, int, int]) -> tuple[float, float]:

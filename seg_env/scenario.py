@@ -21,7 +21,9 @@ from seg_env.lattice import disk_axial, disk_row_widths
 
 PROFILE_SHAPES = ("uniform", "wall_layer", "parabolic", "linear", "cosine")
 INITIAL_METHODS = ("pour", "layered", "explicit")
-FALL_MODES = ("synchronous", "rigid", "lowest_first", "synchronous_drop")
+#: The values of ``dynamics.fall``, the default (``Dynamics.fall``) first: the order in which
+#: the report's tables list them.
+FALL_MODES = ("rigid", "synchronous", "lowest_first", "synchronous_drop")
 
 
 def scenario_dir() -> Path:

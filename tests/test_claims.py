@@ -102,13 +102,26 @@ def test_fig12_keeps_a_bottom_group_and_empties_the_middle(runs):
     assert f.lowest[1] >= 0.1 and f.middle[1] <= 0.5 * f.middle[0], f
 
 
-def test_run_claims_applies_its_dynamics_to_every_set_of_runs():
+def test_run_claims_applies_its_dynamics_to_every_set_of_runs(monkeypatch):
+    seen = []
+    runs_of, t_all_times = claims.runs_of, claims.t_all_times
+
+    def record(run):
+        def wrapped(scenario, seeds, cycles):
+            seen.append((scenario.name, scenario.dynamics.fall))
+            return run(scenario, seeds, cycles)
+
+        return wrapped
+
+    monkeypatch.setattr(claims, "runs_of", record(runs_of))
+    monkeypatch.setattr(claims, "t_all_times", record(t_all_times))
     default = claims.run_claims(seeds=1, cycles=6)
     other = claims.run_claims(seeds=1, cycles=6, fall="synchronous")
-    for a, b in ((default.fig15[0], other.fig15[0]), (default.shapes["linear"][0],
-                                                      other.shapes["linear"][0])):  # fmt: skip
-        assert not np.array_equal(a.last["particle_centre"], b.last["particle_centre"])
-    assert not np.array_equal(default.fig12[1], other.fig12[1])
+    half = len(seen) // 2
+    assert len(seen) == 2 * (len(claims.SHAPES) + 2 + 2 * len(claims.AMPLITUDES))
+    assert {f for _, f in seen[:half]} == {"rigid"} and {f for _, f in seen[half:]} == {
+        "synchronous"}  # fmt: skip
+    assert not np.array_equal(default.fig12[1], other.fig12[1])  # Fig 12 follows it too
 
 
 def test_claims_report_writes_its_tables_and_pictures(tmp_path, monkeypatch):
@@ -130,6 +143,7 @@ def test_every_rule_parameter_is_in_the_sensitivity_table():
 
     from seg_env.scenario import Dynamics
 
+    assert claims.FALLS[0] == Dynamics.fall  # the default first, as the tables say
     varied = {name for name, _ in claims.SENSITIVITY}
     # max_substeps is a safety cap, never reached by a settling bed (docs/model.md, Knobs)
     assert {f.name for f in fields(Dynamics)} - varied == {"max_substeps"}

@@ -4,6 +4,7 @@ seeds, seg_env.seeds)."""
 import copy
 
 import numpy as np
+import pytest
 from helpers import SMALL_MIXED, check_invariants, reference_counts
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -59,13 +60,12 @@ def test_invariants_over_a_long_run_of_the_paper_scenario():
         check_invariants(sim, walls, cells)
 
 
-@settings(deadline=None, max_examples=30)
-@given(seed=st.integers(1000, 1003),
-       dynamics=st.sampled_from([{"fall": f} for f in FALL_MODES]),
-       profiles=st.lists(lift_profiles, min_size=1, max_size=5))  # fmt: skip
-def test_invariants_hold_with_every_fall(seed, dynamics, profiles):
+@pytest.mark.parametrize("fall", FALL_MODES)
+@settings(deadline=None, max_examples=8)
+@given(seed=st.integers(1000, 1003), profiles=st.lists(lift_profiles, min_size=1, max_size=5))
+def test_invariants_hold_with_every_fall(fall, seed, profiles):
     data = copy.deepcopy(SMALL_MIXED)
-    data["dynamics"] = dynamics
+    data["dynamics"] = {"fall": fall}
     sim = Simulation(load_scenario(data), seed=seed)
     walls, cells = reference_counts(sim)
     check_invariants(sim, walls, cells)

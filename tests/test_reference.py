@@ -148,6 +148,7 @@ def test_the_other_falls_match_the_reference(seed, fall):
         ("medium", (4, 2), [(0, 2)]),  # by the wall, on a grain under its centre
         ("large", (12, 4), []),  # by the wall, nothing under it: comes down the wall
         ("medium", (4, 10), [(0, 9), (0, 11)]),  # held on both sides
+        ("medium", (14, 10), []),  # nothing under it, away from the walls: falls free
     ],
 )
 def test_the_support_rule_matches_the_reference(fall, species, disk, grains):
@@ -175,7 +176,27 @@ def test_the_support_rule_matches_the_reference(fall, species, disk, grains):
     assert at_rest
 
 
-@pytest.mark.parametrize("fall", ["rigid", "synchronous"])
+def test_synchronous_drop_drops_a_free_disk_and_a_free_grain_straight_down():
+    """A disk and a grain falling free take the drop of two rows at every sub-step (column
+    unchanged) in ``synchronous_drop``; in the paper's update they step one row (SW or SE)."""
+    from seg_env.engine.state import Workspace, empty_lattice, place
+
+    for fall, rows in (("synchronous_drop", 2), ("synchronous", 1)):
+        data = support_scenario("medium", 1, initial={"method": "pour"}, dynamics={"fall": fall})
+        sc = load_scenario(data)
+        state = empty_lattice(sc, seed=1007)
+        work = Workspace(sc, state)
+        place(state, work.tables, 0, 16, 4, "grain")
+        place(state, work.tables, 1, 16, 14, "disk")
+        start = state.centre.copy()
+        for _ in range(4):
+            settle(state, work, sc.dynamics, 1, 1)
+        assert list(start[:, 0] - state.centre[:, 0]) == [4 * rows, 4 * rows], fall
+        if fall == "synchronous_drop":  # straight down: the columns stay
+            assert np.array_equal(state.centre[:, 1], start[:, 1])
+
+
+@pytest.mark.parametrize("fall", ["rigid", "synchronous", "synchronous_drop"])
 def test_the_pour_matches_the_reference(fall):
     """The pour from either row parity, placed and fallen, draw for draw."""
     from seg_env.engine.args import kernel_args

@@ -383,10 +383,6 @@ def sensitivity_markdown(rows: list[Sensitivity], seeds: range, cycles: int) -> 
 
 # ---------------------------------------------------------------- every fall (item 8)
 
-#: Every value of ``dynamics.fall``, the default first: the report shows their claims side by
-#: side.
-FALLS = FALL_MODES
-
 
 def falls_markdown(by_fall: dict[str, Claims]) -> str:
     """Item 8: the claims under each value of ``dynamics.fall``, one row each, on the same
@@ -555,6 +551,8 @@ def report(seeds: int, cycles: int, images: Path) -> str:
               "![fig12 histograms](images/claims_fig12.png)", ""]  # fmt: skip
     lines.append(sensitivity_markdown(sensitivity(SENSITIVITY_SEEDS, cycles), SENSITIVITY_SEEDS,
                                       cycles))  # fmt: skip
-    by_fall = {f: c if f == Dynamics.fall else run_claims(seeds, cycles, fall=f) for f in FALLS}
+    by_fall = {
+        f: c if f == Dynamics.fall else run_claims(seeds, cycles, fall=f) for f in FALL_MODES
+    }
     lines.append(falls_markdown(by_fall))
     return "\n".join(lines)

@@ -409,11 +409,6 @@ def small_bed() -> Scenario:
     return dataclasses.replace(sc, name="fig14_small_grains", particles=small)
 
 
-#: The CA's values of ``dynamics.fall`` in the diffusion comparison: every one, the default
-#: first.
-DIFFUSION_FALLS = FALL_MODES
-
-
 def diffusion_run(spec: tuple[str, int, int, int]) -> tuple[float, float]:
     """:func:`seg_env.metrics.lateral_spread` of one (model, h, seed, taps) run of
     :func:`small_bed` under a uniform tap of h rows, x in cell widths from the left wall (the
@@ -458,7 +453,7 @@ def diffusion_run(spec: tuple[str, int, int, int]) -> tuple[float, float]:
 def diffusion_section(seeds: range, cycles: int, jobs: int) -> str:
     """The sideways motion of the grains of a bed without intruders in both models."""
     taps = min(cycles, DIFFUSION_TAPS)
-    models = ("dem", *(f"ca:{f}" for f in DIFFUSION_FALLS))
+    models = ("dem", *(f"ca:{f}" for f in FALL_MODES))
     specs = [(m, h, s, taps) for m in models for h in AMPLITUDES for s in seeds]
     got = map_runs(diffusion_run, specs, jobs)
 
@@ -475,16 +470,16 @@ def diffusion_section(seeds: range, cycles: int, jobs: int) -> str:
              "(a diffusion rate, without the rattling in one tap's step). Cell widths squared. "
              "A measure other than a segregation time, for rules that would let a tapped bed "
              "rearrange (docs/model.md, the last sections). The CA under each value of "
-             f"`dynamics.fall` (`{DIFFUSION_FALLS[0]}` is the default).", ""]  # fmt: skip
+             f"`dynamics.fall` (`{FALL_MODES[0]}` is the default).", ""]  # fmt: skip
     for which, title in ((0, "step²"), (1, "rate")):
-        lines += [f"| h | DEM {title} | " + " | ".join(f"CA `{f}`" for f in DIFFUSION_FALLS)
-                  + " |", "| ---: | ---: |" + " ---: |" * len(DIFFUSION_FALLS)]  # fmt: skip
+        lines += [f"| h | DEM {title} | " + " | ".join(f"CA `{f}`" for f in FALL_MODES)
+                  + " |", "| ---: | ---: |" + " ---: |" * len(FALL_MODES)]  # fmt: skip
         for h in AMPLITUDES:
             lines.append(f"| {h} | {mean('dem', h, which):.4f} | "
                          + " | ".join(f"{mean(f'ca:{f}', h, which):.4f}"
-                                      for f in DIFFUSION_FALLS) + " |")  # fmt: skip
+                                      for f in FALL_MODES) + " |")  # fmt: skip
         lines.append("")
-    for f in DIFFUSION_FALLS:
+    for f in FALL_MODES:
         ratios = [mean(f"ca:{f}", h, 0) / mean("dem", h, 0) for h in AMPLITUDES]
         if all(r == 0.0 for r in ratios):
             lines.append(

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from seg_env import claims
+from seg_env.scenario import FALL_MODES
 
 NOT_YET = "not met by the model yet (#15): "
 
@@ -133,7 +134,7 @@ def test_claims_report_writes_its_tables_and_pictures(tmp_path, monkeypatch):
     assert "| `friction` | 0.2 (default) |" in text and "| `friction` | 0.1 |" in text
     assert "### 1. The lift profile's shape" in text and "log-rank" in text
     assert "### 8. The claims under each fall" in text
-    assert all(f"| `{fall}`" in text for fall in claims.FALLS)
+    assert all(f"| `{fall}`" in text for fall in FALL_MODES)
     assert (tmp_path / "claims_convection.png").exists()
     assert (tmp_path / "claims_fig12.png").exists()
 
@@ -143,7 +144,7 @@ def test_every_rule_parameter_is_in_the_sensitivity_table():
 
     from seg_env.scenario import Dynamics
 
-    assert claims.FALLS[0] == Dynamics.fall  # the default first, as the tables say
+    assert FALL_MODES[0] == Dynamics.fall  # the default first, as the tables say
     varied = {name for name, _ in claims.SENSITIVITY}
     # max_substeps is a safety cap, never reached by a settling bed (docs/model.md, Knobs)
     assert {f.name for f in fields(Dynamics)} - varied == {"max_substeps"}

@@ -39,9 +39,9 @@ REPOSE_WINDOWS = range(4, 17)  # columns a surface grain looks ahead to judge th
 
 def fall_code(dyn: Dynamics) -> int:
     """The kernels' code for ``dynamics.fall``."""
-    codes = {"rigid": FALL_RIGID, "lowest_first": FALL_LOWEST_FIRST,
-             "synchronous_drop": FALL_SYNCHRONOUS_DROP}  # fmt: skip
-    return codes.get(dyn.fall, FALL_SYNCHRONOUS)
+    codes = {"rigid": FALL_RIGID, "synchronous": FALL_SYNCHRONOUS, "lowest_first":
+             FALL_LOWEST_FIRST, "synchronous_drop": FALL_SYNCHRONOUS_DROP}  # fmt: skip
+    return codes[dyn.fall]
 
 
 def repose_window(angle: float) -> tuple[int, int]:

@@ -46,6 +46,12 @@ SIGNIFICANCE = 0.05
 #: Standard errors a displacement must clear to count as more than noise.
 NOISE_SE = 2.5
 AMPLITUDES = (1, 2, 3, 4, 5)
+#: The steady roll is measured from cycle ``cycles // STEADY_FROM_QUARTER`` to the end: by then
+#: the intruders have risen in nearly every run (calibration seeds 0..31 at h = 3, default
+#: fall: the latest T_all is 24 cycles under the wall layer, 52 under the linear taper) and the
+#: poured mound has settled, two transients that move mass up the middle under any lift. What
+#: is left is the circulation that convection is (docs/model.md).
+STEADY_FROM_QUARTER = 4
 
 
 def logrank_p(first: list[int | None], second: list[int | None], cap: int) -> float:
@@ -71,8 +77,9 @@ class TappedRun:
     """One run of ``CYCLES`` cycles: T_all (None: censored), whether every intruder had been
     at the surface by the end, the centre's growth over the edges (rows), the mass-weighted
     vertical displacement of the middle third and of the wall bands (rows,
-    :func:`seg_env.controls.centre_and_wall`), the share of intruders visible from above and
-    near the walls at the end, and the first and last beds' particle centres."""
+    :func:`seg_env.controls.centre_and_wall`), the steady roll (centre minus walls from cycle
+    ``cycles // STEADY_FROM_QUARTER`` to the end), the share of intruders visible from above
+    and near the walls at the end, and the first and last beds' particle centres."""
 
     seed: int
     t_all: int | None
@@ -80,6 +87,7 @@ class TappedRun:
     growth: float
     centre_up: float
     wall_up: float
+    steady_roll: float
     visible: float
     near_walls: float
     first: dict
@@ -92,8 +100,12 @@ def tapped(scenario: Scenario, seed: int, cycles: int = CYCLES) -> TappedRun:
     first = sim.snapshot()
     seen = np.zeros(metrics.intruder_ids(first).size, bool)
     t_all = None
+    steady_from = cycles // STEADY_FROM_QUARTER
+    mid = first
     for k in range(1, cycles + 1):
         sim.run_cycle()
+        if k == steady_from:
+            mid = sim.snapshot()
         top = metrics.intruders_at_surface(sim.snapshot())
         seen |= top
         if t_all is None and top.size and top.all():
@@ -107,6 +119,7 @@ def tapped(scenario: Scenario, seed: int, cycles: int = CYCLES) -> TappedRun:
         growth=metrics.centre_over_edges(last) - metrics.centre_over_edges(first),
         centre_up=centre,
         wall_up=wall,
+        steady_roll=float(np.subtract(*centre_and_wall(mid, last))),
         visible=float(np.mean(metrics.intruders_at_surface(last))) if seen.size else math.nan,
         near_walls=metrics.near_walls(last),
         first=first,
@@ -136,6 +149,7 @@ class ShapeSummary:
     centre_up: tuple[float, float]  # mean, se
     extra_up: tuple[float, float]  # centre_up minus the uniform lift's, paired over seeds
     walls_minus_centre: tuple[float, float]  # minus the uniform lift's, paired over seeds
+    steady_roll: tuple[float, float]  # centre minus walls after the transients, minus uniform's
     median_t_all: float
     censored: float
 
@@ -143,9 +157,11 @@ class ShapeSummary:
     def convects(self) -> bool:
         """Up the middle, and down the walls relative to the centre, each beyond what the
         uniform lift gives on the same seeds (compaction) by more than ``NOISE_SE`` standard
-        errors."""
+        errors, over the whole run and in its steady part (a roll that lasts, not only the
+        transients of the intruders' rise and the mound's settling)."""
         (up, up_se), (wall, wall_se) = self.extra_up, self.walls_minus_centre
-        return up > NOISE_SE * up_se and wall < -NOISE_SE * wall_se
+        roll, roll_se = self.steady_roll
+        return up > NOISE_SE * up_se and wall < -NOISE_SE * wall_se and roll > NOISE_SE * roll_se
 
     @property
     def holds(self) -> bool:
@@ -167,6 +183,9 @@ def summarise(shape: str, runs: list[TappedRun], flat: list[TappedRun]) -> Shape
                 for r, f in zip(runs, flat, strict=True)
             ]
         ),  # fmt: skip
+        steady_roll=mean_se(
+            [r.steady_roll - f.steady_roll for r, f in zip(runs, flat, strict=True)]
+        ),
         median_t_all=median_value(times),
         censored=censored_share(times),
     )
@@ -281,6 +300,12 @@ def uniform_roll(c: Claims) -> tuple[tuple[float, float], bool]:
     a row (the cross-check's threshold for a roll)."""
     m, se = mean_se([r.centre_up - r.wall_up for r in c.shapes["uniform"]])
     return (m, se), abs(m) <= NOISE_SE * se and abs(m) < 0.5
+
+
+def uniform_steady_roll(c: Claims) -> tuple[float, float]:
+    """Item 5, reported: the uniform lift's steady roll (centre minus walls after the
+    transients; mean, se over seeds)."""
+    return mean_se([r.steady_roll for r in c.shapes["uniform"]])
 
 
 @dataclass(frozen=True)
@@ -398,11 +423,13 @@ def falls_markdown(by_fall: dict[str, Claims]) -> str:
              "spread of T_all; the median centre growth of each shape (rows; at least 2) and "
              "the item's verdict with it; item 2: Fig 14's median T_all and Fig 15 sooner; "
              "item 3: visible / near the walls, fig14_medium; item 4: Fig 16's medians at "
-             "h = 2..5 and its three conditions; item 5: the uniform lift's centre − walls; "
+             "h = 2..5 and its three conditions; item 5: the uniform lift's centre − walls "
+             "(and its steady roll); the default shape's steady roll beyond the uniform lift's; "
              "item 6: Fig 12's upper quarter, lowest quarter and middle half at the end.", "",
              "| fall | 1: up, convects, ratio | 1: growth | 1 | 2: Fig 14 | 2: Fig 15 sooner "
              "| 3: visible, walls | 4: Fig 16 medium | 4: Fig 16 large | 4 | 5: uniform roll "
-             "| 6: upper, lowest, middle |", "|" + " --- |" * 12]  # fmt: skip
+             f"| 5: steady roll, `{DEFAULT_SHAPE}` | 6: upper, lowest, middle |",
+             "|" + " --- |" * 13]  # fmt: skip
     for fall, c in by_fall.items():
         rows, ratio, ok1 = profile_robustness(c)
         shapes_ok = all(r.every_one_up == 1.0 and r.censored <= 0.1 and r.convects
@@ -415,12 +442,15 @@ def falls_markdown(by_fall: dict[str, Claims]) -> str:
         medium, large = (", ".join(_t(f16.medians[n, h], cycles) for h in (2, 3, 4, 5))
                          for n in ("fig14_medium", "fig15_large"))  # fmt: skip
         (um, _), ok_u = uniform_roll(c)
+        us, _ = uniform_steady_roll(c)
+        ds, ds_se = next(r for r in rows if r.shape == DEFAULT_SHAPE).steady_roll
         f12 = fig12(c)
         label = f"`{fall}`" + (" (default)" if fall == default else "")
         lines.append(f"| {label} | {_yes(shapes_ok)} (ratio {ratio:.2f}) | {growth} | "
                      f"{_yes(ok1)} | {_t(m14, cycles)} ({_yes(ok14)}) | {_yes(ok15)} | "
                      f"{top[0]:.0%}, {top[1]:.0%} ({_yes(top[2])}) | {medium} | {large} | "
-                     f"{_yes(f16.holds)} | {um:+.2f} ({_yes(ok_u)}) | {f12.upper[1]:.0%}, "
+                     f"{_yes(f16.holds)} | {um:+.2f} ({_yes(ok_u)}; steady {us:+.2f}) | "
+                     f"{ds:+.2f} ± {ds_se:.2f} | {f12.upper[1]:.0%}, "
                      f"{f12.lowest[1]:.0%}, {f12.middle[1]:.0%} ({_yes(f12.holds)}) |")  # fmt: skip
     return "\n".join(lines + [""])
 
@@ -460,16 +490,21 @@ def report(seeds: int, cycles: int, images: Path) -> str:
              "at cycle 0. Up beyond compaction: the middle third's mass-weighted rise minus "
              "that under a uniform lift of 3 on the same seeds; walls − centre: the 5 wall "
              "columns' displacement minus the middle third's, minus the same under the uniform "
-             "lift (rows, mean ± se over seeds). The default "
+             "lift (rows, mean ± se over seeds); steady roll: the middle third's displacement "
+             "minus the wall columns', from cycle "
+             f"{cycles // STEADY_FROM_QUARTER} to the end (after the intruders' rise and the "
+             "settling of the poured mound), minus the same under the uniform lift. A shape "
+             f"convects when all three clear {NOISE_SE} standard errors. The default "
              f"shape is `{DEFAULT_SHAPE}`.", "",
              "| shape | every intruder up | centre growth | up beyond compaction | walls − centre "
-             "| median T_all | censored | claim |",
-             "| --- | ---: | ---: | ---: | ---: | ---: | ---: | --- |"]  # fmt: skip
+             "| steady roll | median T_all | censored | claim |",
+             "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- |"]  # fmt: skip
     rows, ratio, ok = profile_robustness(c)
     for r in rows:
         lines.append(f"| `{r.shape}` | {r.every_one_up:.0%} | {r.growth:+.1f} | "
                      f"{r.extra_up[0]:+.2f} ± {r.extra_up[1]:.2f} | {r.walls_minus_centre[0]:+.2f}"
-                     f" ± {r.walls_minus_centre[1]:.2f} | {_t(r.median_t_all, cycles)} | "
+                     f" ± {r.walls_minus_centre[1]:.2f} | {r.steady_roll[0]:+.2f} ± "
+                     f"{r.steady_roll[1]:.2f} | {_t(r.median_t_all, cycles)} | "
                      f"{r.censored:.0%} | {_yes(r.holds)} |")  # fmt: skip
     lines += ["", f"Largest over smallest median T_all across the shapes: {ratio:.2f} (at most "
               f"2). Item 1 {_yes(ok)}.", ""]  # fmt: skip
@@ -511,6 +546,7 @@ def report(seeds: int, cycles: int, images: Path) -> str:
     lines += [f"- Large below medium at h = {', '.join(map(str, f16.large_below)) or 'none'} "
               f"(of 2..5). Item 4 {_yes(f16.holds)}.", ""]  # fmt: skip
     (um, use), ok_u = uniform_roll(c)
+    steady = uniform_steady_roll(c)
     fig, axes = plt.subplots(1, 2, figsize=(9, 3.2), sharey=True)
     displacement_arrows(c.shapes[DEFAULT_SHAPE], axes[0], f"`{DEFAULT_SHAPE}` profile, h = 3")
     displacement_arrows(c.shapes["uniform"], axes[1], "uniform lift, h = 3")
@@ -524,7 +560,8 @@ def report(seeds: int, cycles: int, images: Path) -> str:
         f"Mean displacement over {cycles} cycles by starting place, all seeds; the "
         "wall-friction rows of item 1 give its numbers. Under the uniform lift, centre − "
         f"walls is {um:+.2f} ± {use:.2f} rows: {'no roll' if ok_u else 'a roll'} "
-        f"({_yes(ok_u)}).",
+        f"({_yes(ok_u)}); from cycle {cycles // STEADY_FROM_QUARTER} on (the steady roll) "
+        f"{steady[0]:+.2f} ± {steady[1]:.2f}.",
         "",
         "![convection](images/claims_convection.png)",
         "",

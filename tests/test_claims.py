@@ -35,7 +35,9 @@ def test_every_intruder_reaches_the_surface_under_each_shape(runs):
 
 def test_each_shape_convects_up_the_middle_and_down_the_walls(runs):
     rows, _, _ = claims.profile_robustness(runs)
-    assert all(r.convects for r in rows), [(r.extra_up, r.walls_minus_centre) for r in rows]
+    assert all(r.convects for r in rows), [
+        (r.extra_up, r.walls_minus_centre, r.steady_roll) for r in rows
+    ]
 
 
 def test_median_segregation_times_agree_within_a_factor_of_two_across_shapes(runs):

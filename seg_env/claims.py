@@ -24,6 +24,7 @@ from seg_env.backend import map_seeds
 from seg_env.controls import centre_and_wall
 from seg_env.engine import Simulation
 from seg_env.repose import with_shape
+from seg_env.reproduce import SENSITIVITY as COLLISION_SENSITIVITY
 from seg_env.reproduce import (
     count_censored,
     fig12_final_heights,
@@ -341,8 +342,7 @@ def fig12(c: Claims) -> Fig12:
 #: value); ``quiet_substeps`` halved rounds up to 2; the paper's synchronous update as one
 #: more row (item 8).
 SENSITIVITY = (
-    ("restitution", (0.25, 0.5, 1.0)),
-    ("friction", (0.1, 0.2, 0.4)),
+    *COLLISION_SENSITIVITY,  # restitution and friction, as the Calibration section varies them
     ("max_speed", (4, 8, 16)),
     ("angle_of_repose", (12.0, 24.0, 48.0)),
     ("quiet_substeps", (2, 3, 6)),
@@ -391,9 +391,13 @@ def sensitivity_markdown(rows: list[Sensitivity], seeds: range, cycles: int) -> 
     default = {f: getattr(load_scenario("fig14_medium").dynamics, f) for f, _ in SENSITIVITY}
     lines = ["### 7. Every rule parameter halved and doubled", "",
              f"Calibration seeds {seeds.start}..{seeds.stop - 1}, {cycles} cycles; the "
-             "default value is marked. T_all: medians (fig14_medium, fig15_large); growth, "
-             "walls − centre and near walls: fig14_medium as in items 1 and 3; Fig 12: shares "
-             "of intruder centres in the bed's upper and lowest quarters at the end.", "",
+             "default value is marked (`friction`'s default is 0, which halving and doubling "
+             "leave alone: its rows are round 1's 0.2 and half of it; `restitution` doubled "
+             "is 1, under which no bed settles without friction: 0.75 stands in). T_all: "
+             "medians "
+             "(fig14_medium, fig15_large); growth, walls − centre and near walls: "
+             "fig14_medium as in items 1 and 3; Fig 12: shares of intruder centres in the "
+             "bed's upper and lowest quarters at the end.", "",
              "| parameter | value | fig14 T_all | fig15 T_all | growth | walls − centre "
              "| near walls | fig12 upper | fig12 lowest |",
              "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]  # fmt: skip

@@ -28,7 +28,7 @@ from seg_env.reproduce import median_censored, save_frame, sooner, two_groups
 from seg_env.scenario import FALL_MODES, Scenario, load_scenario
 from seg_env.seeds import first_test_seeds
 
-FIGURES = ("fig12", "fig14", "fig15", "fig16", "diffusion")
+FIGURES = ("fig12", "fig14", "fig15", "fig16", "diffusion", "rebound")
 MODELS = ("ca", "dem")
 AMPLITUDES = (1, 2, 3, 4, 5)
 #: bins of the convection picture: columns and rows of the container per arrow
@@ -559,6 +559,10 @@ def crosscheck(figures: list[str], seeds: int, cycles: int, out: Path, jobs: int
         parts.append(fig12_section(results, chosen, cycles))
     if "diffusion" in figures:
         parts.append(diffusion_section(chosen, cycles, jobs))
+    if "rebound" in figures:
+        from seg_env.rebound import REBOUND_SEEDS, rebound_section
+
+        parts.append(rebound_section(first_test_seeds(max(seeds, REBOUND_SEEDS))))
     parts.append(timing_section())
     out.mkdir(parents=True, exist_ok=True)
     path = out / "crosscheck.md"

@@ -125,6 +125,9 @@ class VibratoryBedEnv(TaskAttributes, gym.Env):
 
     ## Version History
 
+    - v1, engine rules part 3: `dynamics.friction` defaults to 0 (was 0.2), set against the
+      DEM's rebound of a grain dropped on a crystal (docs/model.md, Knobs): the default
+      dynamics change, so episodes of the same seed differ from earlier v1 releases.
     - v1, engine rules part 3: `dynamics.fall` accepts two experimental updates,
       `lowest_first` and `synchronous_drop` (docs/model.md); the default, `rigid`, and so
       the default dynamics, are unchanged bit for bit.

@@ -43,8 +43,12 @@ CALIBRATED = {"fall": Dynamics.fall}
 UNIFORM_AMPLITUDE = 4
 
 
-#: Halved and doubled collision parameters (the sensitivity table of the Calibration section).
-SENSITIVITY = (("restitution", (0.25, 0.5, 1.0)), ("friction", (0.1, 0.2, 0.4)))
+#: The collision parameters varied about their defaults (the sensitivity tables of the
+#: Calibration section and of the Claims' item 7). Restitution halved is 0.25; doubled it is 1,
+#: no dissipation at all, and without the friction branch no bed settles (the pour's check
+#: refuses it), so 0.75 stands in. Friction's default, 0, has no half or double: round 1's 0.2
+#: and its half.
+SENSITIVITY = (("restitution", (0.25, 0.5, 0.75)), ("friction", (0.0, 0.1, 0.2)))
 #: The control run of the Calibration section: pile_small, h = 2, 100 cycles.
 ROLL_PROBE = ("pile_small", 2, 100)
 #: The mixed bed's control in the same table: fig14_medium, uniform h = 1, 100 cycles.
@@ -412,7 +416,9 @@ def calibration(seeds: range, cycles: int) -> str:
                                 mixed_cycles).roll()  # fmt: skip
         lines.append(f"| {label} | {cells[0]} | {cells[1]} | {np.mean(z < 0.2):.0%} | "
                      f"{split} | {heap:+.2f} | {roll:+.2f} | {mixed:+.2f} |")  # fmt: skip
-    lines += ["", "The collision parameters halved and doubled (the default in the middle): "
+    lines += ["", "The collision parameters about their defaults (restitution 0.5 halved and "
+              "raised to 0.75, since 1 never settles without friction; friction 0 against "
+              "round 1's 0.2 and its half): "
               f"median T_all of `fig14_medium` and the control run {probe}.", "",
               "| parameter | value | fig14 T_all | control heap | control roll |",
               "| --- | ---: | --- | ---: | ---: |"]  # fmt: skip

@@ -159,7 +159,8 @@ class Dynamics:
     """Rule parameters of the fall (see docs/model.md)."""
 
     restitution: float = 0.5  # rebound speed / impact speed (times the mass factor)
-    friction: float = 0.2  # probability that a collision brings the particle to rest
+    friction: float = 0.0  # probability that a collision brings the particle to rest (the DEM's
+    # rebound: docs/model.md, Knobs; round 1's 0.2 is a row of the sensitivity table)
     max_speed: int = 8  # cells of fall; a cap on the speed a falling particle gains
     fall: str = "rigid"  # calibrated (docs/model.md); "synchronous" is the paper's own update
     quiet_substeps: int = 3  # K: a cycle ends after K sub-steps in which nothing moved

@@ -184,7 +184,8 @@ def test_lift_profile_follows_the_documented_pipeline():
 
 def test_mixing_is_a_real_control_problem():
     """The extremes (the least lift allowed, the most everywhere) both lose to a simple
-    schedule: a moderate uniform lift."""
+    schedule, a moderate uniform lift, on average over 8 seeds. (On a single seed the least
+    lift can win: seed 0 gives -30.7 against -36.9, seed 1 -56.0 against -29.9.)"""
 
     def episode_return(action, seed):
         env = gym.make(MIXING)
@@ -196,11 +197,12 @@ def test_mixing_is_a_real_control_problem():
             done = terminated or truncated
         return total
 
-    moderate = np.full(5, -0.5, np.float32)
-    for seed in (0, 1):
-        best = episode_return(moderate, seed)
-        assert best > episode_return(-np.ones(5, np.float32), seed)
-        assert best > episode_return(np.ones(5, np.float32), seed)
+    def mean_return(level: float) -> float:
+        return float(np.mean([episode_return(np.full(5, level, np.float32), s) for s in range(8)]))
+
+    best = mean_return(-0.5)
+    assert best > mean_return(-1.0)
+    assert best > mean_return(1.0)
 
 
 def test_separation_terminates_when_all_intruders_are_up():

@@ -44,7 +44,6 @@ def test_piles_pack_in_the_papers_order():
 MOVED = "moved by the rules of issue 11; to be brought back in #15: "
 
 
-@pytest.mark.xfail(strict=True, reason=MOVED + "medians 15.0 (h = 4) and 15.0 (h = 2)")
 def test_segregation_is_sooner_at_h4_than_at_h2_with_wall_friction():
     def t_all(h):
         sc = calibrated("fig14_medium").with_profile(amplitude=h)

@@ -77,7 +77,7 @@ class DemParams:
     dt: float = 1e-3  # s; a falling disc moves < 0.25 d per step at h = 5
     iterations: int = 10  # pymunk solver iterations per step (its default)
     grain_friction: float = 0.5  # Coulomb friction disc-disc (glass beads 0.3-0.5)
-    restitution: float = 0.5  # normal restitution, every contact (the CA's own default)
+    restitution: float = 0.9  # normal restitution, every contact (glass beads: 0.9-0.97)
     wall_friction: float = 0.5  # disc-side-wall friction; 0 is Fig 12, 0.5 Figs 14-15
     floor_friction: float = 0.5  # disc-floor friction
     collision_slop: float = 0.01  # mm of overlap pymunk leaves alone (1 % of d)

@@ -137,12 +137,16 @@ class DemSimulation:
         floor = pymunk.Segment(self.box, (-t, -t), (w + t, -t), t)
         left = pymunk.Segment(self.box, (-t, -t), (-t, self.wall_top), t)
         right = pymunk.Segment(self.box, (w + t, -t), (w + t, self.wall_top), t)
-        for shape, mu, kind in ((floor, p.floor_friction, 1), (left, p.wall_friction, 2),
-                                (right, p.wall_friction, 2)):  # fmt: skip
+        # the lid (the CA's lattice has one above its headroom): only a disc thrown higher
+        # than the walls meets it, as under a strong sine drive with glass's restitution
+        lid = pymunk.Segment(self.box, (-t, self.wall_top + t), (w + t, self.wall_top + t), t)
+        container = ((floor, p.floor_friction, 1), (left, p.wall_friction, 2),
+                     (right, p.wall_friction, 2), (lid, p.wall_friction, 2))  # fmt: skip
+        for shape, mu, kind in container:
             shape.elasticity = root_e
             shape.friction = mu / root_u if root_u > 0 else 0.0
             shape.collision_type = kind
-        space.add(floor, left, right)
+        space.add(floor, left, right, lid)
         if root_u == 0.0 and (p.floor_friction > 0 or p.wall_friction > 0):
             for kind, mu in ((1, p.floor_friction), (2, p.wall_friction)):
                 space.on_collision(kind, None, pre_solve=_set_friction(mu))

@@ -48,10 +48,10 @@ SIGNIFICANCE = 0.05
 NOISE_SE = 2.5
 AMPLITUDES = (1, 2, 3, 4, 5)
 #: The steady roll is measured from cycle ``cycles // STEADY_FROM_QUARTER`` to the end: by then
-#: the intruders have risen in nearly every run (calibration seeds 0..31 at h = 3, default
-#: fall: the latest T_all is 24 cycles under the wall layer, 52 under the linear taper) and the
-#: poured mound has settled, two transients that move mass up the middle under any lift. What
-#: is left is the circulation that convection is (docs/model.md).
+#: the intruders have risen (calibration seeds 0..31 at h = 3, default dynamics: the latest
+#: T_all is 25 cycles under the wall layer, 37 under the linear taper; with round 1's friction
+#: of 0.2, 24 and 52) and the poured mound has settled, two transients that move mass up the
+#: middle under any lift. What is left is the circulation that convection is (docs/model.md).
 STEADY_FROM_QUARTER = 4
 
 

@@ -159,9 +159,9 @@ def dem_drop(h: int, where: float, restitution: float | None = None) -> Drop:
     from seg_env.dem import DemParams, DemSimulation
     from seg_env.dem.params import D_LATTICE, ROW_MM, lift_mm
 
-    params = DemParams(size_spread=0.0)
-    if restitution is not None:
-        params = DemParams(size_spread=0.0, restitution=restitution)
+    params = DemParams(
+        size_spread=0.0, **({} if restitution is None else {"restitution": restitution})
+    )
     width_mm = CRYSTAL_WIDTH / D_LATTICE
     wide = int(width_mm)  # discs of the even rows, touching; the odd rows sit in their hollows
     x: list[float] = []
@@ -273,7 +273,9 @@ def rebound_section(seeds: range, points: int = 32) -> str:
         + ".",
         "",
     ]
-    falls = {fall: {h: ca_means(h, seeds, fall=fall) for h in DROP_HEIGHTS}
+    # the default fall's drops are the grid's default pair
+    falls = {fall: ca if fall == default.fall
+             else {h: ca_means(h, seeds, fall=fall) for h in DROP_HEIGHTS}
              for fall in FALL_MODES}  # fmt: skip
     lines += ["The CA's drops under each value of `dynamics.fall` (its defaults otherwise): "
               "first / climbed at h = " + ", ".join(map(str, DROP_HEIGHTS)) + ".", "",

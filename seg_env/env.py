@@ -125,6 +125,11 @@ class VibratoryBedEnv(TaskAttributes, gym.Env):
 
     ## Version History
 
+    - v1, engine rules part 3: the lift moves the bed up as a whole: a particle whose target
+      holds one not yet lifted waits for it, so a uniform lift is a translation of a bed with
+      intruders too (the top-down order alone left the grains beside an intruder's lower
+      flank behind; docs/model.md, The lift as a translation): the default dynamics change, so
+      episodes of the same seed differ from earlier v1 releases.
     - v1, engine rules part 3: `dynamics.friction` defaults to 0 (was 0.2), set against the
       DEM's rebound of a grain dropped on a crystal (docs/model.md, Knobs): the default
       dynamics change, so episodes of the same seed differ from earlier v1 releases.

@@ -45,14 +45,13 @@ def test_median_segregation_times_agree_within_a_factor_of_two_across_shapes(run
     assert ratio <= 2.0
 
 
-@pytest.mark.xfail(strict=True, reason=NOT_YET + "median centre growth -0.1 (linear), +1.1 "
-                   "(parabolic), -0.4 (wall_layer) rows")  # fmt: skip
+@pytest.mark.xfail(strict=True, reason=NOT_YET + "median centre growth +2.5 (linear), +2.2 "
+                   "(parabolic), +1.7 (wall_layer, the default) rows")  # fmt: skip
 def test_the_centre_grows_two_rows_over_the_edges_under_each_shape(runs):
     rows, _, _ = claims.profile_robustness(runs)
     assert all(r.growth >= 2.0 for r in rows), [r.growth for r in rows]
 
 
-@pytest.mark.xfail(strict=True, reason=NOT_YET + "median T_all 14 cycles")
 def test_fig14_median_segregation_time_is_20_to_60_cycles(runs):
     assert claims.fig14_time(runs)[2]
 
@@ -76,21 +75,21 @@ def test_large_intruders_segregate_sooner_than_medium_at_every_h_from_2_to_5(run
     assert claims.fig16(runs).large_below == [2, 3, 4, 5]
 
 
-@pytest.mark.xfail(strict=True, reason=NOT_YET + "medium medians 15.5, 14, 14, 18 at h = 2..5 "
-                   "(+29 % from 4 to 5); large 10, 9, 9, 9")  # fmt: skip
 def test_fig16_median_does_not_rise_by_more_than_10_percent_per_step(runs):
     assert claims.fig16(runs).monotone
 
 
-@pytest.mark.xfail(strict=True, reason=NOT_YET + "log-rank p 1.0 (medium) and 0.12 (large)")
+@pytest.mark.xfail(strict=True, reason=NOT_YET + "log-rank p 0.46 (medium) and 0.33 (large): "
+                   "flat in h, medium medians 24, 23.5, 24, 23 and large 19.5, 18, 19, 20 at "
+                   "h = 2..5")  # fmt: skip
 def test_fig16_h5_is_sooner_than_h2_by_the_logrank_test(runs):
     p = claims.fig16(runs).p_5_vs_2
     assert all(v < claims.SIGNIFICANCE for v in p.values()), p
 
 
-@pytest.mark.xfail(strict=True, reason=NOT_YET + "centre - walls +0.39 +- 0.14 rows over 200 "
-                   "cycles (2.8 standard errors), the intruders' rise; from cycle 50 on "
-                   "-0.16 +- 0.07 (docs/model.md, the steady roll)")  # fmt: skip
+@pytest.mark.xfail(strict=True, reason=NOT_YET + "centre - walls +1.05 +- 0.07 rows over 200 "
+                   "cycles, the intruders' rise under the middle; from cycle 50 on "
+                   "+0.01 +- 0.01 (docs/model.md, the steady roll)")  # fmt: skip
 def test_a_uniform_lift_drives_no_roll(runs):
     (mean, se), holds = claims.uniform_roll(runs)
     assert holds, (mean, se)
@@ -102,7 +101,7 @@ def test_fig12_upper_group_grows_past_40_percent(runs):
 
 
 @pytest.mark.xfail(strict=True, reason=NOT_YET + "lowest quarter 20 % at cycle 0, 0 % at 200; "
-                   "middle half 50 % -> 34 %")  # fmt: skip
+                   "middle half 50 % -> 36 %")  # fmt: skip
 def test_fig12_keeps_a_bottom_group_and_empties_the_middle(runs):
     f = claims.fig12(runs)
     assert f.lowest[1] >= 0.1 and f.middle[1] <= 0.5 * f.middle[0], f

@@ -251,3 +251,28 @@ def test_surface_flow_matches_the_reference(fall, angle):
     assert at_rest
     moved = np.any(flowing.state.centre != start, axis=1)
     assert moved.sum() >= 20, f"grains must flow: {moved.sum()} moved"
+
+
+@pytest.mark.parametrize("lift", [2, 3])
+def test_a_lift_into_the_lid_is_cut_back_alike(lift):
+    """A container filled to its inner height: the top rows' lifts are cut back by the lid
+    (an odd lift rounds to one row more than the headroom half the time), and the rows under
+    them, blocked by particles already lifted, are cut back in turn, alike in both."""
+    data = {"name": "full", "container": {"width": 8, "height": 6, "headroom": 3,
+                                          "profile": {"shape": "uniform", "amplitude": 0}},
+            "particles": [{"species": "small", "count": 48,
+                           "positions": [[r, c] for r in range(6) for c in range(8)]}],
+            "initial": {"method": "explicit"}}  # fmt: skip
+    for seed in (1000, 1001, 1002):
+        sim = Simulation(load_scenario(data), seed=seed)
+        ref = reference_of(sim)
+        before = sim.state.centre[:, 0].copy()
+        rows = np.full(sim.width, lift, np.int64)
+        ref.lift(rows)
+        kernel_lift(sim, rows)
+        state = ref.to_state()
+        for field in STATE_FIELDS:
+            assert np.array_equal(getattr(state, field), getattr(sim.state, field)), field
+        assert sim.state.centre[:, 0].max() < sim.state.owner.shape[0] - 1  # under the lid
+        assert np.all(sim.state.centre[:, 0] >= before)
+        assert (sim.state.owner >= 0).sum() == 48  # one cell each, none lost or doubled

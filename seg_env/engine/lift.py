@@ -1,5 +1,5 @@
 """The lift of a tapping cycle: every lift made even (a vertical translation), then the bed
-raised from the top down."""
+raised as a whole, from the top down in passes."""
 
 from __future__ import annotations
 
@@ -33,14 +33,30 @@ def even_lift(lift, rng, out):
 
 
 @njit(**KERNEL)
-def lift_bed(owner, centre, kind, vdir, speed, cells, ncells, extent, lift, order):
-    """Lift every particle by ``lift[centre column - 1]`` rows (even numbers), from the top
-    of the bed down.
+def lift_to(owner, centre, vdir, speed, cells, ncells, p, t, par, r, c, rows):
+    """Move particle ``p`` (kind ``t``, centre ``(r, c)``, row parity ``par``) up ``rows``."""
+    for k in range(ncells[t]):
+        owner[r + cells[t, par, k, 0], c + cells[t, par, k, 1]] = VOID
+    for k in range(ncells[t]):
+        owner[r + rows + cells[t, par, k, 0], c + cells[t, par, k, 1]] = p
+    centre[p, 0] = r + rows
+    vdir[p] = REST  # held: it falls once unsupported
+    speed[p] = 0
 
-    Particles are taken by their lowest row, highest first (ties by id), so anything resting
-    on a particle has moved before it. Each lift is a vertical translation (same column), cut
-    back by two rows at a time to the largest that lands on free cells inside the grid. Lifted
-    particles are left at rest, speed 0: each falls as soon as nothing supports it. Returns
+
+@njit(**KERNEL)
+def lift_bed(owner, centre, kind, vdir, speed, cells, ncells, extent, lift, order):
+    """Lift every particle by ``lift[centre column - 1]`` rows (even numbers): the bed moved
+    up as a whole, each particle a vertical translation (same column).
+
+    Particles are taken by their lowest row, highest first (ties by id), in passes. A particle
+    whose full lift lands on free cells moves; one whose target holds a particle not yet lifted
+    waits for the next pass, since that one will move out of the way; one blocked by a particle
+    already lifted (lifted less, or cut back), or by the lid, is cut back by two rows at a time
+    to the largest lift that lands on free cells. A pass that moves nothing ends the waiting:
+    what still waits is cut back in the same order. Under a uniform lift with headroom every
+    particle moves by the same vector and nothing is cut back. Lifted particles are left at
+    rest, speed 0: each falls as soon as nothing supports it. Returns
     ``(n_lifted, rows_lost)``.
     """
     height = owner.shape[0]
@@ -62,37 +78,65 @@ def lift_bed(owner, centre, kind, vdir, speed, cells, ncells, extent, lift, orde
             b = r + extent[kind[p], r & 1, 0]
             order[start[b]] = p
             start[b] += 1
+    pending = np.zeros(n, np.bool_)
+    for i in range(total):
+        pending[order[i]] = True
     n_lifted = 0
     rows_lost = 0
-    for i in range(total):
-        p = order[i]
-        r = centre[p, 0]
-        c = centre[p, 1]
-        t = kind[p]
-        par = r & 1
-        want = lift[c - 1]
-        got = 0
-        for rows in range(want, 0, -2):
-            nr = r + rows  # an even lift keeps the row parity and the column
-            if nr + extent[t, par, 1] >= height:
+    n_pending = total
+    waiting_ends = False
+    while n_pending > 0:
+        progress = False
+        for i in range(total):
+            p = order[i]
+            if not pending[p]:
                 continue
-            ok = True
-            for k in range(ncells[t]):
-                o = owner[nr + cells[t, par, k, 0], c + cells[t, par, k, 1]]
-                if o != VOID and o != p:
-                    ok = False
+            r = centre[p, 0]
+            c = centre[p, 1]
+            t = kind[p]
+            par = r & 1
+            want = lift[c - 1]
+            if want > 0 and not waiting_ends and r + want + extent[t, par, 1] < height:
+                # the full lift: free, or held by a particle that will still move
+                free = True
+                for_good = False  # held by the lid, a wall or a particle already lifted
+                for k in range(ncells[t]):
+                    o = owner[r + want + cells[t, par, k, 0], c + cells[t, par, k, 1]]
+                    if o != VOID and o != p:
+                        free = False
+                        if o < 0 or not pending[o]:
+                            for_good = True
+                            break
+                if free:
+                    lift_to(owner, centre, vdir, speed, cells, ncells, p, t, par, r, c, want)
+                    pending[p] = False
+                    n_pending -= 1
+                    n_lifted += 1
+                    progress = True
+                    continue
+                if not for_good:
+                    continue  # wait for the particles in the way
+            # cut back: the largest lift, two rows at a time, that lands on free cells
+            got = 0
+            for rows in range(want - 2, 0, -2) if not waiting_ends else range(want, 0, -2):
+                if r + rows + extent[t, par, 1] >= height:
+                    continue
+                ok = True
+                for k in range(ncells[t]):
+                    o = owner[r + rows + cells[t, par, k, 0], c + cells[t, par, k, 1]]
+                    if o != VOID and o != p:
+                        ok = False
+                        break
+                if ok:
+                    lift_to(owner, centre, vdir, speed, cells, ncells, p, t, par, r, c, rows)
+                    got = rows
                     break
-            if ok:
-                for k in range(ncells[t]):
-                    owner[r + cells[t, par, k, 0], c + cells[t, par, k, 1]] = VOID
-                for k in range(ncells[t]):
-                    owner[nr + cells[t, par, k, 0], c + cells[t, par, k, 1]] = p
-                centre[p, 0] = nr
-                vdir[p] = REST  # held: it falls once unsupported
-                speed[p] = 0
-                got = rows
-                break
-        if got > 0:
-            n_lifted += 1
-        rows_lost += want - got
+            pending[p] = False
+            n_pending -= 1
+            progress = True
+            if got > 0:
+                n_lifted += 1
+            rows_lost += want - got
+        if not progress:
+            waiting_ends = True
     return n_lifted, rows_lost

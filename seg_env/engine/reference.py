@@ -391,29 +391,61 @@ class ReferenceLattice:
 
     def lift(self, lift: np.ndarray) -> None:
         """Every lift made even, ``2 * floor(L / 2 + u)`` with one draw ``u`` when some lift is
-        odd; then from the top down (lowest row, highest first; ties by id), each particle
-        raised straight up, cut back two rows at a time to fit."""
+        odd; then in passes from the top down (lowest row, highest first; ties by id), each
+        particle raised straight up: at once where its cells are free, after the particles in
+        its way have moved where they have not, cut back two rows at a time where a lifted
+        particle, a wall or the lid is in its way (or when a pass moves nothing)."""
         lift = [int(v) for v in lift]
         if any(v % 2 for v in lift):
             u = self.stream.rand_unit()
             lift = [2 * math.floor(v / 2.0 + u) for v in lift]
         placed = [p for p in range(len(self.centre)) if self.centre[p][0] >= 0]
         lowest = {p: self.lowest(p) for p in placed}
-        for p in sorted(placed, key=lambda q: (-lowest[q], q)):
-            want = lift[self.centre[p][1] - 1]
-            for rows in range(want, 0, -2):
-                target = translate(self.centre[p][0], self.centre[p][1], -(rows // 2), rows)
-                cells = self.cells_at(p, target)
-                if any(r >= self.height for r, _ in cells):
+        order = sorted(placed, key=lambda q: (-lowest[q], q))
+        pending = set(order)
+
+        def target_cells(p: int, rows: int) -> tuple[tuple[int, int], set] | None:
+            target = translate(self.centre[p][0], self.centre[p][1], -(rows // 2), rows)
+            cells = self.cells_at(p, target)
+            return None if any(r >= self.height for r, _ in cells) else (target, cells)
+
+        def move(p: int, target: tuple[int, int], cells: set) -> None:
+            for c in self.cells_at(p, self.centre[p]):
+                del self.occupant[c]
+            for c in cells:
+                self.occupant[c] = p
+            self.centre[p] = target
+            self.vdir[p], self.speed[p] = REST, 0
+
+        waiting_ends = False
+        while pending:
+            progress = False
+            for p in order:
+                if p not in pending:
                     continue
-                if all(self.blocked_by(c) in (VOID, p) for c in cells):
-                    for c in self.cells_at(p, self.centre[p]):
-                        del self.occupant[c]
-                    for c in cells:
-                        self.occupant[c] = p
-                    self.centre[p] = target
-                    self.vdir[p], self.speed[p] = REST, 0
-                    break
+                want = lift[self.centre[p][1] - 1]
+                first = want
+                if want > 0 and not waiting_ends:
+                    first = want - 2
+                    aim = target_cells(p, want)
+                    if aim is not None:
+                        blockers = {self.blocked_by(c) for c in aim[1]} - {VOID, p}
+                        if not blockers:
+                            move(p, *aim)
+                            pending.discard(p)
+                            progress = True
+                            continue
+                        if all(q >= 0 and q in pending for q in blockers):
+                            continue  # wait for the particles in the way
+                for rows in range(first, 0, -2):  # cut back, two rows at a time
+                    aim = target_cells(p, rows)
+                    if aim is not None and all(self.blocked_by(c) in (VOID, p) for c in aim[1]):
+                        move(p, *aim)
+                        break
+                pending.discard(p)
+                progress = True
+            if not progress:
+                waiting_ends = True
 
     def pour(
         self,

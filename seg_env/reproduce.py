@@ -447,7 +447,65 @@ def calibration(seeds: range, cycles: int) -> str:
             times = t_all_times(sc, seeds, cycles)
             cells.append(f"{median_censored(times, cycles)} ({count_censored(times)} censored)")
         lines.append(f"| `{name}` | `{shape}` | {fall} | {' | '.join(cells)} |")
+    lines += ["", same_bed_markdown(seeds)]
     return "\n".join(lines + [""])
+
+
+#: The same-bed probe of the lift: uniform lifts tried from each bed, beds per seed, and the
+#: uniform lift that carries the run from one bed to the next.
+SAME_BED_LIFTS = (2, 4, 6)
+SAME_BED_STATES = 12
+SAME_BED_PATH_LIFT = 4
+
+
+def same_bed_rises(
+    seed: int,
+    name: str = "fig14_medium",
+    lifts: tuple[int, ...] = SAME_BED_LIFTS,
+    states: int = SAME_BED_STATES,
+) -> dict[int, tuple[list[int], list[int]]]:
+    """One cycle at each uniform lift in ``lifts`` from the same beds: the states of one run
+    of ``name`` at cycles 0..``states`` - 1 (a uniform lift of ``SAME_BED_PATH_LIFT`` between
+    them). Per lift: the rise in rows of every intruder buried at the start of the cycle, and
+    the rows the lift cut back in each cycle (``CycleStats.rows_lost``)."""
+    sim = Simulation(calibrated(name), seed=seed)
+    width = sim.width
+    ids = metrics.intruder_ids(sim.snapshot())
+    out: dict[int, tuple[list[int], list[int]]] = {h: ([], []) for h in lifts}
+    for _ in range(states):
+        start = sim.get_state()
+        snap = sim.snapshot()
+        buried = ~metrics.intruders_at_surface(snap)
+        rows = snap["particle_centre"][ids, 0]
+        for h in lifts:
+            sim.set_state(start)
+            lost = sim.run_cycle(np.full(width, h, np.int64)).rows_lost
+            rise = sim.snapshot()["particle_centre"][ids, 0] - rows
+            out[h][0].extend(int(v) for v in rise[buried])
+            out[h][1].append(int(lost))
+        sim.set_state(start)
+        sim.run_cycle(np.full(width, SAME_BED_PATH_LIFT, np.int64))
+    return out
+
+
+def same_bed_markdown(seeds: range) -> str:
+    """The Calibration section's table of :func:`same_bed_rises` over ``seeds``."""
+    runs = map_seeds(same_bed_rises, seeds)
+    lines = ["The rigid fall's ratchet against the lift, from the same beds: `fig14_medium`'s "
+             f"states at cycles 0..{SAME_BED_STATES - 1} of a run at a uniform lift of "
+             f"{SAME_BED_PATH_LIFT}, each the start of one cycle at each uniform lift L "
+             f"(`same_bed_rises`; calibration seeds {seeds.start}..{seeds.stop - 1}): the "
+             "mean rise of the intruders buried at the start of the cycle, the share of them "
+             "that do not rise, and the rows the lift cut back per cycle (0: the lift is a "
+             "translation; docs/model.md, The lift as a translation).", "",
+             "| L | buried intruders | mean rise (rows) | no rise | rows cut back per cycle |",
+             "| ---: | ---: | ---: | ---: | ---: |"]  # fmt: skip
+    for h in SAME_BED_LIFTS:
+        rises = np.array([v for r in runs for v in r[h][0]])
+        lost = np.array([v for r in runs for v in r[h][1]])
+        lines.append(f"| {h} | {rises.size} | {rises.mean():.2f} | {np.mean(rises == 0):.0%} | "
+                     f"{lost.mean():.1f} |")  # fmt: skip
+    return "\n".join(lines)
 
 
 #: The rows of the Calibration section's amplitude table.

@@ -12,9 +12,11 @@ import numpy as np
 
 from seg_env import Simulation, metrics
 from seg_env.reproduce import (
+    SAME_BED_LIFTS,
     calibrated,
     fig12_heights,
     median_value,
+    same_bed_rises,
     sooner,
     t_all_times,
     two_groups,
@@ -81,3 +83,11 @@ def median_t_all(name: str, seeds: range, cap: int) -> float:
 def test_large_intruders_median_segregation_time_is_below_medium_ones():
     seeds = first_test_seeds(8)
     assert median_t_all("fig15_large", seeds, 200) < median_t_all("fig14_medium", seeds, 200)
+
+
+def test_the_same_bed_probe_starts_every_lift_from_one_bed_and_cuts_nothing_back():
+    out = same_bed_rises(first_test_seeds(1)[0], states=2)
+    assert set(out) == set(SAME_BED_LIFTS)
+    sizes = {len(rises) for rises, _ in out.values()}
+    assert len(sizes) == 1 and sizes.pop() > 0  # the same buried intruders for every lift
+    assert all(lost == [0, 0] for _, lost in out.values())

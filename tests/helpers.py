@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from seg_env import Simulation, codes
+from seg_env.engine.lift import even_lift, lift_bed
 
 #: A small mixed bed: fast enough for hypothesis, every species kind present.
 SMALL_MIXED = {
@@ -77,3 +78,13 @@ def support_scenario(species: str, grains: int, **extra: object) -> dict:
         "cycles": 0,
         **extra,
     }
+
+
+def kernel_lift(sim: Simulation, lift: np.ndarray) -> tuple[int, int]:
+    """The kernel's lift alone (rounded to even, then ``lift_bed``) on ``sim``'s state:
+    ``(particles lifted, rows cut back)``."""
+    s, w, t = sim.state, sim._work, sim._work.tables
+    rows = np.empty_like(lift)
+    even_lift(lift, s.rng, rows)
+    return lift_bed(s.owner, s.centre, s.kind, s.vdir, s.speed, t.cells, t.ncells, t.extent,
+                    rows, w.order)  # fmt: skip

@@ -9,6 +9,7 @@ import math
 
 import numpy as np
 import pytest
+from helpers import kernel_lift
 
 from seg_env import Simulation, load_scenario
 from seg_env.controls import (
@@ -19,7 +20,7 @@ from seg_env.controls import (
     pooled,
     within,
 )
-from seg_env.engine.lift import even_lift, lift_bed
+from seg_env.engine.lift import even_lift
 from seg_env.engine.rng import seed_stream
 from seg_env.seeds import CALIBRATION_SEEDS, TEST_SEEDS, first_test_seeds
 
@@ -89,14 +90,10 @@ def test_a_uniform_lift_moves_every_particle_by_the_same_vector(name, h):
     for _ in range(3):  # a tapped bed, not only the poured one
         sim.run_cycle()
     before = sim.state.centre.copy()
-    s, w = sim.state, sim._work
-    rows = np.full(sim.width, h, np.int64)
-    t = w.tables
-    lifted, lost = lift_bed(s.owner, s.centre, s.kind, s.vdir, s.speed, t.cells, t.ncells,
-                            t.extent, rows, w.order)  # fmt: skip
+    lifted, lost = kernel_lift(sim, np.full(sim.width, h, np.int64))
     assert lost == 0 and lifted == np.count_nonzero(before[:, 0] >= 0)
-    assert np.array_equal(s.centre[:, 0], before[:, 0] + h)
-    assert np.array_equal(s.centre[:, 1], before[:, 1])
+    assert np.array_equal(sim.state.centre[:, 0], before[:, 0] + h)
+    assert np.array_equal(sim.state.centre[:, 1], before[:, 1])
 
 
 @pytest.mark.parametrize(

@@ -2,24 +2,15 @@
 
 import numpy as np
 import pytest
-from helpers import SMALL_MIXED, support_scenario
+from helpers import SMALL_MIXED, kernel_lift, support_scenario
 
 from seg_env import Simulation, codes, load_scenario
-from seg_env.engine.lift import even_lift, lift_bed
 from seg_env.engine.reference import ReferenceLattice
 from seg_env.engine.state import STATE_FIELDS, settle, species_r2
 
 
 def kernel_substep(sim: Simulation) -> None:
     settle(sim.state, sim._work, sim.scenario.dynamics, 1, 1)
-
-
-def kernel_lift(sim: Simulation, lift: np.ndarray) -> None:
-    s, w, t = sim.state, sim._work, sim._work.tables
-    rows = np.empty_like(lift)
-    even_lift(lift, s.rng, rows)
-    lift_bed(s.owner, s.centre, s.kind, s.vdir, s.speed, t.cells, t.ncells, t.extent, rows,
-             w.order)  # fmt: skip
 
 
 def reference_of(sim: Simulation) -> ReferenceLattice:

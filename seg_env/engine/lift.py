@@ -32,6 +32,27 @@ def even_lift(lift, rng, out):
     return odd
 
 
+TARGET_FREE = 0  # every target cell empty or the particle's own
+TARGET_WAIT = 1  # held only by particles not yet lifted
+TARGET_HELD = 2  # held by a wall, the lid or a particle already lifted, or beyond the grid
+
+
+@njit(**KERNEL)
+def target_state(owner, pending, cells, ncells, extent, p, t, par, r, c, rows):
+    """Whether particle ``p``'s cells ``rows`` higher are free, wait for particles still to
+    be lifted, or are held for good (``TARGET_*``)."""
+    if r + rows + extent[t, par, 1] >= owner.shape[0]:
+        return TARGET_HELD
+    state = TARGET_FREE
+    for k in range(ncells[t]):
+        o = owner[r + rows + cells[t, par, k, 0], c + cells[t, par, k, 1]]
+        if o != VOID and o != p:
+            if o < 0 or not pending[o]:
+                return TARGET_HELD
+            state = TARGET_WAIT
+    return state
+
+
 @njit(**KERNEL)
 def lift_to(owner, centre, vdir, speed, cells, ncells, p, t, par, r, c, rows):
     """Move particle ``p`` (kind ``t``, centre ``(r, c)``, row parity ``par``) up ``rows``."""
@@ -96,41 +117,27 @@ def lift_bed(owner, centre, kind, vdir, speed, cells, ncells, extent, lift, orde
             t = kind[p]
             par = r & 1
             want = lift[c - 1]
-            if want > 0 and not waiting_ends and r + want + extent[t, par, 1] < height:
-                # the full lift: free, or held by a particle that will still move
-                free = True
-                for_good = False  # held by the lid, a wall or a particle already lifted
-                for k in range(ncells[t]):
-                    o = owner[r + want + cells[t, par, k, 0], c + cells[t, par, k, 1]]
-                    if o != VOID and o != p:
-                        free = False
-                        if o < 0 or not pending[o]:
-                            for_good = True
-                            break
-                if free:
-                    lift_to(owner, centre, vdir, speed, cells, ncells, p, t, par, r, c, want)
-                    pending[p] = False
-                    n_pending -= 1
-                    n_lifted += 1
-                    progress = True
-                    continue
-                if not for_good:
-                    continue  # wait for the particles in the way
-            # cut back: the largest lift, two rows at a time, that lands on free cells
             got = 0
-            for rows in range(want - 2, 0, -2) if not waiting_ends else range(want, 0, -2):
-                if r + rows + extent[t, par, 1] >= height:
-                    continue
-                ok = True
-                for k in range(ncells[t]):
-                    o = owner[r + rows + cells[t, par, k, 0], c + cells[t, par, k, 1]]
-                    if o != VOID and o != p:
-                        ok = False
-                        break
-                if ok:
+            first = want  # the largest lift still to try
+            if want > 0 and not waiting_ends:
+                state = target_state(owner, pending, cells, ncells, extent, p, t, par, r, c,
+                                     want)  # fmt: skip
+                if state == TARGET_WAIT:
+                    continue  # the particles in the way will still move
+                if state == TARGET_FREE:
+                    lift_to(owner, centre, vdir, speed, cells, ncells, p, t, par, r, c, want)
+                    got = want
+                first = want - 2
+            # cut back: the largest lift, two rows at a time, that lands on free cells (a cell
+            # of a particle still to be lifted counts as taken: no more waiting for it)
+            rows = first if got == 0 else 0
+            while rows > 0:
+                if target_state(owner, pending, cells, ncells, extent, p, t, par, r, c,
+                                rows) == TARGET_FREE:  # fmt: skip
                     lift_to(owner, centre, vdir, speed, cells, ncells, p, t, par, r, c, rows)
                     got = rows
                     break
+                rows -= 2
             pending[p] = False
             n_pending -= 1
             progress = True

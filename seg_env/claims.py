@@ -343,7 +343,7 @@ def fig12(c: Claims) -> Fig12:
 #: more row (item 8).
 SENSITIVITY = (
     *COLLISION_SENSITIVITY,  # restitution and friction, as the Calibration section varies them
-    ("max_speed", (4, 8, 16)),
+    ("max_speed", (8, 1500, 3000, 6000)),  # round 1's cap of 8, then halved and doubled
     ("angle_of_repose", (12.0, 24.0, 48.0)),
     ("quiet_substeps", (2, 3, 6)),
     ("fall", FALL_MODES),

@@ -125,6 +125,10 @@ class VibratoryBedEnv(TaskAttributes, gym.Env):
 
     ## Version History
 
+    - v1, engine rules part 3: `dynamics.max_speed` defaults to 3000 rows (was 8): a fall's
+      speed has no cap inside a container, as a glass bead's air drag binds only after metres
+      (docs/model.md, `max_speed`); poured beds change, so episodes of the same seed differ
+      from earlier v1 releases.
     - v1, engine rules part 3: the lift moves the bed up as a whole: a particle whose target
       holds one not yet lifted waits for it, so a uniform lift is a translation of a bed with
       intruders too (the top-down order alone left the grains beside an intruder's lower

@@ -37,6 +37,14 @@ CRYSTAL_WIDTH = 12
 #: Sub-steps (CA) or seconds (DEM) after which a drop is read, at rest or not.
 CA_SUBSTEP_CAP = 500
 DEM_SECONDS = 1.0
+#: Longer falls, rows, for ``dynamics.max_speed`` (the cap on the speed a fall gains): where a
+#: cap of round 1's 8 rows would bind. A tap's lifts are at most the headroom (10 rows); a
+#: pour's grains fall up to the container's height. On a wider crystal, so that a rebound of
+#: 12 rows does not reach a wall, and read after ``LONG_DEM_SECONDS``.
+LONG_DROP_HEIGHTS = (8, 16, 24)
+LONG_CRYSTAL_WIDTH = 48
+LONG_DEM_SECONDS = 2.0
+ROUND1_MAX_SPEED = 8
 #: The CA's collision parameters tried against the DEM: round 1's defaults (0.5, 0.2) halved
 #: and doubled, and the steps between.
 RESTITUTIONS = (0.25, 0.5, 0.75, 1.0)
@@ -92,14 +100,14 @@ def measure(heights: np.ndarray) -> Drop:
     return Drop(float((after.max() - rest) / fall), float(climb / fall), float(fall))
 
 
-def crystal_scenario(column: int, **dynamics: float | str) -> Scenario:
-    """``CRYSTAL_ROWS`` full rows of small grains and one more grain resting on them in
-    ``column`` (inner), no lift."""
-    grains = [[row, c] for row in range(CRYSTAL_ROWS) for c in range(CRYSTAL_WIDTH)]
+def crystal_scenario(column: int, width: int = CRYSTAL_WIDTH, **dynamics: float | str) -> Scenario:
+    """``CRYSTAL_ROWS`` full rows of small grains, ``width`` cells wide, and one more grain
+    resting on them in ``column`` (inner), no lift."""
+    grains = [[row, c] for row in range(CRYSTAL_ROWS) for c in range(width)]
     data = {
         "name": "drop_on_crystal",
         "container": {
-            "width": CRYSTAL_WIDTH,
+            "width": width,
             "height": 30,
             "headroom": 4,
             "profile": {"shape": "uniform", "amplitude": 0},
@@ -118,8 +126,9 @@ def crystal_scenario(column: int, **dynamics: float | str) -> Scenario:
     return load_scenario(data)
 
 
-def ca_drop(h: int, seed: int, **dynamics: float | str) -> Drop:
-    """The CA: the top grain raised ``h`` rows (even: a translation) above its resting place
+def ca_drop(h: int, seed: int, width: int = CRYSTAL_WIDTH, **dynamics: float | str) -> Drop:
+    """The CA: the top grain, on a crystal ``width`` cells wide in one of its 8 middle
+    columns (by the seed), raised ``h`` rows (even: a translation) above its resting place
     and let go, sub-step by sub-step until nothing moves (at most ``CA_SUBSTEP_CAP``)."""
     from seg_env.codes import REST
     from seg_env.engine import Simulation
@@ -128,7 +137,7 @@ def ca_drop(h: int, seed: int, **dynamics: float | str) -> Drop:
 
     if h <= 0 or h % 2:
         raise ValueError(f"h: got {h}, expected an even number of rows > 0")
-    scenario = crystal_scenario(2 + seed % (CRYSTAL_WIDTH - 4), **dynamics)
+    scenario = crystal_scenario(width // 2 - 4 + seed % 8, width, **dynamics)
     d = scenario.dynamics
     sim = Simulation(scenario, seed=seed)
     ref = ReferenceLattice(sim.state, species_r2(scenario), d.restitution, d.friction,
@@ -150,19 +159,20 @@ def ca_drop(h: int, seed: int, **dynamics: float | str) -> Drop:
     return NEVER_AT_REST  # restitution 1 without friction: it bounces for ever
 
 
-def dem_drop(h: int, where: float, restitution: float | None = None) -> Drop:
+def dem_drop(h: int, where: float, restitution: float | None = None,
+             width: int = CRYSTAL_WIDTH, seconds: float = DEM_SECONDS) -> Drop:  # fmt: skip
     """The DEM: a disc released ``h`` rows (``lift_mm``) above a resting place on
-    ``CRYSTAL_ROWS`` close-packed rows of discs (no size spread) that span the container wall
-    to wall, at ``where`` (0..1) of a disc spacing from the middle disc of the top row; its
-    centre's height every step for ``DEM_SECONDS``. ``restitution``: the discs' (default:
-    ``DemParams``')."""
+    ``CRYSTAL_ROWS`` close-packed rows of discs (no size spread) that span a container
+    ``width`` cells wide, at ``where`` (0..1) of a disc spacing from the middle disc of the top
+    row; its centre's height every step for ``seconds``. ``restitution``: the discs'
+    (default: ``DemParams``')."""
     from seg_env.dem import DemParams, DemSimulation
     from seg_env.dem.params import D_LATTICE, ROW_MM, lift_mm
 
     params = DemParams(
         size_spread=0.0, **({} if restitution is None else {"restitution": restitution})
     )
-    width_mm = CRYSTAL_WIDTH / D_LATTICE
+    width_mm = width / D_LATTICE
     wide = int(width_mm)  # discs of the even rows, touching; the odd rows sit in their hollows
     x: list[float] = []
     y: list[float] = []
@@ -171,7 +181,7 @@ def dem_drop(h: int, where: float, restitution: float | None = None) -> Drop:
         x += [0.5 + i + 0.5 * (k % 2) for i in range(n)]
         y += [0.5 + k * math.sqrt(3.0) / 2.0] * n
     scenario = {"name": "drop_on_crystal",
-                "container": {"width": CRYSTAL_WIDTH, "height": 30, "headroom": 10,
+                "container": {"width": width, "height": 30, "headroom": 10,
                               "profile": {"shape": "uniform", "amplitude": 0}},
                 "particles": [{"species": "small", "count": len(x) + 1}],
                 "initial": {"method": "layered"}, "cycles": 0}  # fmt: skip
@@ -182,7 +192,7 @@ def dem_drop(h: int, where: float, restitution: float | None = None) -> Drop:
     sim.set_positions(np.array([*x, x0]), np.array([*y, y0]))
     body = sim.bodies[-1]
     z = [body.position.y]
-    for _ in range(round(DEM_SECONDS / sim.params.dt)):
+    for _ in range(round(seconds / sim.params.dt)):
         sim._step(1)
         z.append(body.position.y)
     return measure(np.array(z) / ROW_MM)
@@ -193,14 +203,40 @@ def _mean(drops: list[Drop]) -> tuple[float, float]:
             float(np.mean([d.climbed for d in drops])))  # fmt: skip
 
 
-def ca_means(h: int, seeds: range, **dynamics: float | str) -> tuple[float, float]:
+def ca_means(h: int, seeds: range, width: int = CRYSTAL_WIDTH,
+             **dynamics: float | str) -> tuple[float, float]:  # fmt: skip
     """Mean first rebound and climb of the CA's drops of ``h`` rows over ``seeds``."""
-    return _mean([ca_drop(h, s, **dynamics) for s in seeds])
+    return _mean([ca_drop(h, s, width, **dynamics) for s in seeds])
 
 
-def dem_means(h: int, points: int, restitution: float | None = None) -> tuple[float, float]:
+def dem_means(h: int, points: int, restitution: float | None = None,
+              width: int = CRYSTAL_WIDTH,
+              seconds: float = DEM_SECONDS) -> tuple[float, float]:  # fmt: skip
     """Mean first rebound and climb of the DEM's drops of ``h`` rows at ``points`` places."""
-    return _mean([dem_drop(h, (i + 0.5) / points, restitution) for i in range(points)])
+    return _mean([dem_drop(h, (i + 0.5) / points, restitution, width, seconds)
+                  for i in range(points)])  # fmt: skip
+
+
+def long_falls_markdown(seeds: range, points: int) -> str:
+    """The long falls' table of the Rebound section: the first rebound of the DEM (its default
+    restitution) and of the CA capped at round 1's ``max_speed`` and at the default, for
+    ``LONG_DROP_HEIGHTS`` on a crystal ``LONG_CRYSTAL_WIDTH`` cells wide."""
+    from seg_env.dem import DemParams
+
+    cap = Dynamics.max_speed
+    rows = [(h, dem_means(h, points, None, LONG_CRYSTAL_WIDTH, LONG_DEM_SECONDS)[0],
+             ca_means(h, seeds, LONG_CRYSTAL_WIDTH, max_speed=ROUND1_MAX_SPEED)[0],
+             ca_means(h, seeds, LONG_CRYSTAL_WIDTH)[0]) for h in LONG_DROP_HEIGHTS]  # fmt: skip
+    lines = ["Longer falls, for `max_speed` (the cap on the speed a fall gains, in rows of "
+             "fall; docs/model.md, Knobs): the first rebound over the fall on a crystal "
+             f"{LONG_CRYSTAL_WIDTH} cells wide (so that no rebound reaches a wall), the DEM at "
+             f"restitution {DemParams.restitution:g} read after {LONG_DEM_SECONDS:g} s, the "
+             f"CA capped at round 1's {ROUND1_MAX_SPEED} rows and at the default, {cap}.", "",
+             f"| h | DEM {DemParams.restitution:g} first | CA first, `max_speed` "
+             f"{ROUND1_MAX_SPEED} | CA first, `max_speed` {cap} |",
+             "| ---: | ---: | ---: | ---: |"]  # fmt: skip
+    lines += [f"| {h} | {dem:.2f} | {low:.2f} | {high:.2f} |" for h, dem, low, high in rows]
+    return "\n".join(lines + [""])
 
 
 def misfit(ca: dict[int, tuple[float, float]], dem: dict[int, tuple[float, float]]) -> float:
@@ -284,4 +320,4 @@ def rebound_section(seeds: range, points: int = 32) -> str:
     for fall, got in falls.items():
         lines.append(f"| `{fall}` | " + " | ".join(f"{got[h][0]:.2f} / {got[h][1]:.2f}"
                                                  for h in DROP_HEIGHTS) + " |")  # fmt: skip
-    return "\n".join(lines + [""])
+    return "\n".join([*lines, "", long_falls_markdown(seeds, points)])

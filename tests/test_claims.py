@@ -45,8 +45,6 @@ def test_median_segregation_times_agree_within_a_factor_of_two_across_shapes(run
     assert ratio <= 2.0
 
 
-@pytest.mark.xfail(strict=True, reason=NOT_YET + "median centre growth +2.5 (linear), +2.2 "
-                   "(parabolic), +1.7 (wall_layer, the default) rows")  # fmt: skip
 def test_the_centre_grows_two_rows_over_the_edges_under_each_shape(runs):
     rows, _, _ = claims.profile_robustness(runs)
     assert all(r.growth >= 2.0 for r in rows), [r.growth for r in rows]
@@ -71,25 +69,30 @@ def test_most_intruders_end_at_the_surface_near_the_walls(runs):
     assert all(walls > 0.5 for _, walls, _ in top.values()), top
 
 
+@pytest.mark.xfail(strict=True, reason=NOT_YET + "at h = 2 large 22 against medium 20.5 "
+                   "cycles (below at h = 3, 4, 5: 19, 18.5, 18 against 23, 20, 25)")  # fmt: skip
 def test_large_intruders_segregate_sooner_than_medium_at_every_h_from_2_to_5(runs):
     assert claims.fig16(runs).large_below == [2, 3, 4, 5]
 
 
+@pytest.mark.xfail(strict=True, reason=NOT_YET + "flat in h with the seeds' scatter: medium "
+                   "medians 20.5, 23, 20, 25 at h = 2..5 (+12 %, -13 %, +25 %); large 22, 19, "
+                   "18.5, 18")  # fmt: skip
 def test_fig16_median_does_not_rise_by_more_than_10_percent_per_step(runs):
     assert claims.fig16(runs).monotone
 
 
-@pytest.mark.xfail(strict=True, reason=NOT_YET + "log-rank p 0.46 (medium) and 0.33 (large): "
-                   "flat in h, medium medians 24, 23.5, 24, 23 and large 19.5, 18, 19, 20 at "
+@pytest.mark.xfail(strict=True, reason=NOT_YET + "log-rank p 0.98 (medium) and 0.06 (large): "
+                   "flat in h, medium medians 20.5, 23, 20, 25 and large 22, 19, 18.5, 18 at "
                    "h = 2..5")  # fmt: skip
 def test_fig16_h5_is_sooner_than_h2_by_the_logrank_test(runs):
     p = claims.fig16(runs).p_5_vs_2
     assert all(v < claims.SIGNIFICANCE for v in p.values()), p
 
 
-@pytest.mark.xfail(strict=True, reason=NOT_YET + "centre - walls +1.05 +- 0.07 rows over 200 "
+@pytest.mark.xfail(strict=True, reason=NOT_YET + "centre - walls +1.32 +- 0.08 rows over 200 "
                    "cycles, the intruders' rise under the middle; from cycle 50 on "
-                   "+0.01 +- 0.01 (docs/model.md, the steady roll)")  # fmt: skip
+                   "+0.02 +- 0.01 (docs/model.md, the steady roll)")  # fmt: skip
 def test_a_uniform_lift_drives_no_roll(runs):
     (mean, se), holds = claims.uniform_roll(runs)
     assert holds, (mean, se)

@@ -55,17 +55,19 @@ def test_a_uniform_lift_builds_no_heap(summaries, name, h):
 
 #: With the lift a translation (#15), the mixed bed's intruders rise more slowly, up the middle
 #: where the layered start puts them, and the mass-weighted centre - wall displacement of 100
-#: cycles passes the 1-row bound at h = 2..5 (1.01, 1.05, 1.04 and 1.12 rows on the test seeds;
-#: h = 1: within it). The claims' steady roll (cycles 50..200) of the same bed under a uniform
-#: lift is +0.01 +- 0.01: the intruders' rise, not a roll that lasts (docs/model.md).
-RISE_NOT_ROLL = pytest.mark.xfail(strict=True, reason="fig14_medium: centre - wall +1.01 to "
-                                  "+1.12 rows at h = 2..5 in 100 cycles, the intruders' rise "
+#: cycles passes the 1-row bound: since the fall's speed is no longer capped (poured beds built
+#: by bouncing grains), at every h (1.23, 1.17, 1.32, 1.32 and 1.39 rows at h = 1..5 on the
+#: test seeds; with the cap, 1.01 to 1.12 at h = 2..5 and within it at h = 1). The claims'
+#: steady roll (cycles 50..200) of the same bed under a uniform lift is +0.02 +- 0.01: the
+#: intruders' rise, not a roll that lasts (docs/model.md).
+RISE_NOT_ROLL = pytest.mark.xfail(strict=True, reason="fig14_medium: centre - wall +1.17 to "
+                                  "+1.39 rows at h = 1..5 in 100 cycles, the intruders' rise "
                                   "under the middle")  # fmt: skip
 
 
 @pytest.mark.parametrize(
     ("name", "h"),
-    [pytest.param(name, h, marks=RISE_NOT_ROLL) if name == "fig14_medium" and h >= 2
+    [pytest.param(name, h, marks=RISE_NOT_ROLL) if name == "fig14_medium"
      else (name, h) for name in SEEDS for h in CONTROL_AMPLITUDES],
 )  # fmt: skip
 def test_a_uniform_lift_drives_no_roll(summaries, name, h):

@@ -61,13 +61,14 @@ def test_tapped_heaps_of_pile_small_grow_with_flanks_below_the_angle_of_repose(h
 
 
 @pytest.mark.xfail(strict=True, reason="fig14_medium's growth is under 2 rows on some seeds and "
-                   "at cycle 100 (median at 200: +1.7 wall layer, +2.5 linear)")  # fmt: skip
+                   "at cycle 100 (median at 200: +2.1 wall layer, +2.7 linear)")  # fmt: skip
 @pytest.mark.parametrize("shape", HEAP_SHAPES)
 def test_tapped_heaps_of_fig14_medium_grow_with_flanks_below_the_angle_of_repose(heaps, shape):
     """Issue 14 asks for the same of fig14_medium, on every seed at cycles 100 and 200. Since the
-    lift became a translation (#15) its shallow bed heaps, a median +2.5 rows in 200 cycles
-    under the linear taper and +1.7 under the wall layer, but not on every seed or by cycle
-    100 (docs/model.md, Surface flow; reproduction.md, Tapped heaps)."""
+    lift became a translation and the fall's speed uncapped (#15) its shallow bed heaps, a
+    median +2.7 rows in 200 cycles under the linear taper and +2.1 under the wall layer (the
+    claims' 32 test seeds), but not on every seed or by cycle 100 (docs/model.md, Surface
+    flow; reproduction.md, Tapped heaps)."""
     growth = [g for run in heaps["fig14_medium", shape] for g in run.growth]
     assert min(growth) >= 2.0, f"growth over the edges: {np.round(growth, 1).tolist()} rows"
 

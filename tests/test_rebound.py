@@ -59,3 +59,24 @@ def test_the_rebound_section_lists_every_height_and_the_nearest_pair():
     heights = [int(r.split("|")[1]) for r in rows[: len(rebound.DROP_HEIGHTS)]]
     assert heights == list(rebound.DROP_HEIGHTS)
     assert "Nearest each DEM (bold)" in text and "| `rigid` |" in text
+
+
+def test_a_capped_fall_rebounds_short_and_the_default_cap_binds_in_no_container():
+    """Round 1's cap of 8 rows takes the speed of a longer fall (a first rebound of 8 x 0.5
+    rows whatever the fall); the default cap lies beyond the tallest fall of every shipped
+    container (its inner height and headroom), so there it is no cap."""
+    from seg_env.scenario import Dynamics, available_scenarios, load_scenario
+
+    for h in (16, 24):
+        capped = rebound.ca_drop(h, 1000, rebound.LONG_CRYSTAL_WIDTH, max_speed=8)
+        free = rebound.ca_drop(h, 1000, rebound.LONG_CRYSTAL_WIDTH)
+        assert capped.first_rebound == pytest.approx(4 / h)
+        assert free.first_rebound == pytest.approx(0.5)
+    containers = [load_scenario(n).container for n in available_scenarios()]
+    assert Dynamics.max_speed > max(c.height + c.headroom for c in containers)
+
+
+def test_the_long_falls_table_lists_every_height():
+    text = rebound.long_falls_markdown(range(1000, 1002), points=2)
+    rows = [line for line in text.splitlines() if line.startswith("| ") and line[2].isdigit()]
+    assert [int(r.split("|")[1]) for r in rows] == list(rebound.LONG_DROP_HEIGHTS)

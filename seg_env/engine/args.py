@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
+from functools import lru_cache
 
 import numpy as np
 
@@ -67,8 +68,11 @@ def repose_angle(window: int, drop: int) -> float:
     return math.degrees(math.atan(drop * SQRT3_HALF / window))
 
 
+@lru_cache(maxsize=64)
 def parameters(dyn: Dynamics) -> tuple:
-    """``prm``: the rule parameters, typed as the kernels read them."""
+    """``prm``: the rule parameters, typed as the kernels read them. Cached: ``Dynamics`` is
+    frozen, and building it (the repose window's search) cost about 13 us of each cycle's
+    300 (``make bench``, docs/model.md, Speed)."""
     window, drop = repose_window(dyn.angle_of_repose)
     return (float(dyn.restitution), float(dyn.friction), int(dyn.max_speed), fall_code(dyn),
             int(dyn.quiet_substeps), int(dyn.max_substeps), window, drop)  # fmt: skip

@@ -151,7 +151,7 @@ def main() -> None:
          ""),
         ("engine / bare kernel", f"{m['ratio']:.2f}x", f"<= {TARGET_RATIO}x"),
         ("round 1's default fall (frozen copy): cycles/s", f"{m['round1_cycles_per_s']:.0f}", ""),
-        ("today's default / round 1's, cycles/s", f"{m['vs_round1']:.2f}x",
+        ("today's default / round 1's, cycles/s", f"{m['vs_round1']:.3f}x",
          f">= {TARGET_VS_ROUND1}x"),
     ]  # fmt: skip
     sync = measure(args.cycles, args.rounds, seed=0, fall="synchronous")

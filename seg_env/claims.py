@@ -23,6 +23,7 @@ from seg_env import metrics
 from seg_env.backend import map_seeds
 from seg_env.controls import centre_and_wall
 from seg_env.engine import Simulation
+from seg_env.rebound import ROUND1_MAX_SPEED
 from seg_env.repose import with_shape
 from seg_env.reproduce import SENSITIVITY as COLLISION_SENSITIVITY
 from seg_env.reproduce import (
@@ -343,7 +344,7 @@ def fig12(c: Claims) -> Fig12:
 #: more row (item 8).
 SENSITIVITY = (
     *COLLISION_SENSITIVITY,  # restitution and friction, as the Calibration section varies them
-    ("max_speed", (8, 1500, 3000, 6000)),  # round 1's cap of 8, then halved and doubled
+    ("max_speed", (ROUND1_MAX_SPEED, 1500, 3000, 6000)),  # round 1's cap, halved, doubled
     ("angle_of_repose", (12.0, 24.0, 48.0)),
     ("quiet_substeps", (2, 3, 6)),
     ("fall", FALL_MODES),

@@ -71,8 +71,8 @@ def repose_angle(window: int, drop: int) -> float:
 @lru_cache(maxsize=64)
 def parameters(dyn: Dynamics) -> tuple:
     """``prm``: the rule parameters, typed as the kernels read them. Cached: ``Dynamics`` is
-    frozen, and building it (the repose window's search) cost about 13 us of each cycle's
-    300 (``make bench``, docs/model.md, Speed)."""
+    frozen, and building the tuple (the repose window's search) took about 13 us of each
+    cycle's 300 on ``fig14_medium`` (a development timing; docs/model.md, Speed)."""
     window, drop = repose_window(dyn.angle_of_repose)
     return (float(dyn.restitution), float(dyn.friction), int(dyn.max_speed), fall_code(dyn),
             int(dyn.quiet_substeps), int(dyn.max_substeps), window, drop)  # fmt: skip

@@ -9,7 +9,7 @@ import numpy as np
 from numba import njit
 
 from seg_env.codes import REST, VOID
-from seg_env.engine.jit import KERNEL
+from seg_env.engine.jit import KERNEL, LEAF
 from seg_env.engine.rng import rand_unit
 
 
@@ -37,7 +37,7 @@ TARGET_WAIT = 1  # held only by particles not yet lifted
 TARGET_HELD = 2  # held by a wall, the lid or a particle already lifted, or beyond the grid
 
 
-@njit(**KERNEL)
+@njit(**LEAF)
 def target_state(owner, pending, cells, ncells, extent, p, t, par, r, c, rows):
     """Whether particle ``p``'s cells ``rows`` higher are free, wait for particles still to
     be lifted, or are held for good (``TARGET_*``)."""
@@ -53,7 +53,7 @@ def target_state(owner, pending, cells, ncells, extent, p, t, par, r, c, rows):
     return state
 
 
-@njit(**KERNEL)
+@njit(**LEAF)
 def lift_to(owner, centre, vdir, speed, cells, ncells, p, t, par, r, c, rows):
     """Move particle ``p`` (kind ``t``, centre ``(r, c)``, row parity ``par``) up ``rows``."""
     for k in range(ncells[t]):

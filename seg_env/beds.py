@@ -33,6 +33,8 @@ from seg_env.task import (
     check_actions,
     evaluate,
     info_arrays,
+    info_of,
+    info_row,
     lifts_from_actions,
     n_features,
     observation_space,
@@ -270,6 +272,13 @@ class BedBatch:
                                zero_terms(self.params, self.n))  # fmt: skip
         return info_arrays(self.state["counters"][:, 0], self.summary, self.m.lacey,
                            self.n_intruders, self.mean_lift, self.clipped, terms)  # fmt: skip
+
+    def info(self, i: int, terms: dict | None = None) -> dict[str, Any]:
+        """Lattice ``i``'s ``info`` as Python scalars (``info_of(self.infos(terms), i)``)."""
+        if terms is None:
+            return info_of(self.infos(), i)
+        return info_row(self.state["counters"][:, 0], self.summary, self.m.lacey,
+                        self.n_intruders, self.mean_lift, self.clipped, terms, i)  # fmt: skip
 
     def engine_state(self, i: int) -> dict[str, np.ndarray]:
         """A copy of lattice ``i``'s exact engine state (as ``Simulation.get_state``)."""

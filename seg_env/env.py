@@ -19,7 +19,7 @@ from seg_env.beds import (
     starting_state,
 )
 from seg_env.scenario import Scenario, load_scenario
-from seg_env.task import INFO_KEYS, info_of, total_reward
+from seg_env.task import INFO_KEYS, total_reward
 
 __all__ = ["INFO_KEYS", "VibratoryBedEnv", "starting_state"]
 
@@ -217,7 +217,7 @@ class VibratoryBedEnv(TaskAttributes, gym.Env):
         else:
             bed, stream = draw_start(self.np_random, self.bank_size)
             self.beds.load(0, starting_state(self.scenario, bed), stream)
-        return self.beds.observations()[0], info_of(self.beds.infos(), 0)
+        return self.beds.observations()[0], self.beds.info(0)
 
     def step(self, action: Any) -> tuple[np.ndarray, SupportsFloat, bool, bool, dict[str, Any]]:
         arr = np.asarray(action)
@@ -225,7 +225,7 @@ class VibratoryBedEnv(TaskAttributes, gym.Env):
             raise ValueError(f"action: got shape {arr.shape}, expected ({self.n_zones},)")
         terms, ended = self.beds.step(arr[None], name="action")
         obs = self.beds.observations()[0]
-        info = info_of(self.beds.infos(terms), 0)
+        info = self.beds.info(0, terms)
         if self.render_mode == "human":
             self.render()
         return obs, float(total_reward(terms)[0]), bool(ended[0]), False, info

@@ -431,6 +431,23 @@ def info_arrays(cycle: np.ndarray, summary: np.ndarray, lacey: np.ndarray, n_int
     }
 
 
+def info_row(cycle: np.ndarray, summary: np.ndarray, lacey: np.ndarray, n_intruders: int,
+             mean_lift: np.ndarray, clipped: np.ndarray, terms: dict[str, np.ndarray],
+             i: int) -> dict[str, Any]:  # fmt: skip
+    """Lattice ``i``'s ``info`` as Python scalars: ``info_of(info_arrays(...), i)`` without
+    building the arrays (a single env's step; tests/test_env.py checks that the two agree)."""
+    return {
+        "cycle": int(cycle[i]),
+        "segregation_index": float(summary[i, S_INDEX]),
+        "lacey_index": float(lacey[i]),
+        "intruders_at_surface": int(summary[i, N_UP]),
+        "n_intruders": int(n_intruders),
+        "mean_lift": float(mean_lift[i]),
+        "action_clipped": bool(clipped[i]),
+        "rewards": {k: float(v[i]) for k, v in terms.items()},
+    }
+
+
 def info_of(info: dict[str, Any], i: int) -> dict[str, Any]:
     """Lattice ``i``'s info as Python scalars (what a single env returns)."""
     out: dict[str, Any] = {}

@@ -139,6 +139,24 @@ def test_info_has_the_same_keys_on_every_step():
             assert info["n_intruders"] == (16 if env_id == MIXING else 4)
 
 
+def test_single_env_info_is_the_vector_info_of_its_row():
+    """The single env's step builds its info from scalars (``task.info_row``); it must be
+    ``info_of`` of the arrays the vector env returns, values and Python types alike."""
+    for env_id in ENV_IDS:
+        env = gym.make(env_id)
+        env.reset(seed=3)
+        beds = env.unwrapped.beds
+        rng = np.random.default_rng(3)
+        for _ in range(12):
+            terms, _ = beds.step(rng.uniform(-1, 1, (1, beds.params.n_zones)))
+            fast = beds.info(0, terms)
+            slow = task.info_of(beds.infos(terms), 0)
+            assert fast == slow
+            pairs = [(fast[k], slow[k]) for k in INFO_KEYS if k != "rewards"]
+            pairs += [(fast["rewards"][k], slow["rewards"][k]) for k in slow["rewards"]]
+            assert all(type(a) is type(b) for a, b in pairs)
+
+
 @pytest.mark.parametrize(
     "action",
     [

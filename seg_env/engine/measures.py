@@ -12,9 +12,10 @@ import numpy as np
 from numba import njit
 
 from seg_env.codes import SMALL, VOID
+from seg_env.engine.jit import KERNEL
 
 
-@njit(cache=True)
+@njit(**KERNEL)
 def measure_bed(owner, centre, species, zone_of_column, n_zones, n_bands, bin_size,
                 surface, top_owner, band_total, band_intruder, bin_total, bin_intruder,
                 bin_particles, column_cells):  # fmt: skip
@@ -59,19 +60,31 @@ def measure_bed(owner, centre, species, zone_of_column, n_zones, n_bands, bin_si
     bin_particles[:n_bins] = 0
     for c in range(width):
         depth = max(surface[c], 1)
-        zone = zone_of_column[c]
+        zone_base = zone_of_column[c] * n_bands
+        bin_col = c // bin_size
+        # row r's band is min(r * n_bands // depth, n_bands - 1) and its bin row r // bin_size,
+        # both kept as running counters (no division per cell)
+        band = 0
+        scaled = 0  # r * n_bands
+        bin_base = 0  # (r // bin_size) * nb_cols
+        in_bin = 0  # r % bin_size
         for r in range(surface[c]):
+            while band < n_bands - 1 and (band + 1) * depth <= scaled:
+                band += 1
             q = owner[r + 1, c + 1]
-            if q < 0:
-                continue
-            big = species[q] != SMALL
-            k = zone * n_bands + min((r * n_bands) // depth, n_bands - 1)
-            band_total[k] += 1
-            b = (r // bin_size) * nb_cols + c // bin_size
-            bin_total[b] += 1
-            if big:
-                band_intruder[k] += 1
-                bin_intruder[b] += 1
+            if q >= 0:
+                k = zone_base + band
+                b = bin_base + bin_col
+                band_total[k] += 1
+                bin_total[b] += 1
+                if species[q] != SMALL:
+                    band_intruder[k] += 1
+                    bin_intruder[b] += 1
+            scaled += n_bands
+            in_bin += 1
+            if in_bin == bin_size:
+                in_bin = 0
+                bin_base += nb_cols
     for p in range(centre.shape[0]):
         r = centre[p, 0] - 1
         c = centre[p, 1] - 1
@@ -80,7 +93,7 @@ def measure_bed(owner, centre, species, zone_of_column, n_zones, n_bands, bin_si
     return n_bins, lacey(bin_total[:n_bins], bin_intruder[:n_bins], bin_particles[:n_bins])
 
 
-@njit(cache=True)
+@njit(**KERNEL)
 def lacey(cells, intruder, particles):
     """Lacey's M = (s0^2 - s^2) / (s0^2 - sr^2) over the bins that hold particle cells."""
     total = 0.0

@@ -58,7 +58,9 @@ STEADY_FROM_QUARTER = 4
 
 def logrank_p(first: list[int | None], second: list[int | None], cap: int) -> float:
     """One-sided log-rank p-value that ``first`` segregates sooner than ``second``; ``None``
-    is a run censored at ``cap`` (scipy.stats.logrank; small p: sooner)."""
+    is a run censored at ``cap`` (scipy.stats.logrank; small p: sooner). nan when the test
+    has no information (its variance is 0, as when no run of either set segregated): such a
+    comparison never passes."""
     from scipy.stats import CensoredData, logrank
 
     def data(times: list[int | None]) -> CensoredData:
@@ -67,7 +69,8 @@ def logrank_p(first: list[int | None], second: list[int | None], cap: int) -> fl
 
     if not first or not second:
         raise ValueError("times: got an empty set of runs, expected at least one in each")
-    return float(logrank(data(first), data(second), alternative="greater").pvalue)
+    with np.errstate(invalid="ignore"):  # a variance of 0 gives nan, not a warning
+        return float(logrank(data(first), data(second), alternative="greater").pvalue)
 
 
 def censored_share(times: list[int | None]) -> float:

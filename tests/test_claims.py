@@ -3,6 +3,9 @@ numbers as the Claims section of docs/reproduction.md. One set of runs (about 30
 every test. The claims the model does not meet yet are strict expected failures that carry
 the measured value, so that a change that brings one back shows."""
 
+import math
+import warnings
+
 import numpy as np
 import pytest
 
@@ -25,6 +28,10 @@ def test_logrank_p_is_small_for_the_sooner_set_and_counts_censored_runs():
     assert claims.logrank_p([20] * 16 + [None] * 16, [30] * 32, 200) > 0.05
     with pytest.raises(ValueError, match="times"):
         claims.logrank_p([], [1], 200)
+    # no run segregated in either set: no information, nan (without a warning), never "sooner"
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert math.isnan(claims.logrank_p([None] * 4, [None] * 4, 200))
 
 
 def test_every_intruder_reaches_the_surface_under_each_shape(runs):

@@ -151,10 +151,11 @@ def test_single_env_info_is_the_vector_info_of_its_row():
             terms, _ = beds.step(rng.uniform(-1, 1, (1, beds.params.n_zones)))
             fast = beds.info(0, terms)
             slow = task.info_of(beds.infos(terms), 0)
-            assert fast == slow
+            assert tuple(fast) == tuple(slow) and tuple(fast["rewards"]) == tuple(slow["rewards"])
             pairs = [(fast[k], slow[k]) for k in INFO_KEYS if k != "rewards"]
             pairs += [(fast["rewards"][k], slow["rewards"][k]) for k in slow["rewards"]]
             assert all(type(a) is type(b) for a, b in pairs)
+            assert all(a == b or (a != a and b != b) for a, b in pairs)  # nan == nan here
 
 
 @pytest.mark.parametrize(

@@ -10,6 +10,7 @@ import pytest
 
 from seg_env import ENV_IDS, metrics
 from seg_env.beds import BedBatch, starting_state
+from seg_env.engine.measures import measure_bed
 from seg_env.engine.rng import fork_streams
 from seg_env.env import VibratoryBedEnv
 from seg_env.scenario import load_scenario
@@ -89,6 +90,46 @@ def test_batched_measures_match_the_numpy_metrics():
         z = metrics.centre_heights(snap)[metrics.intruder_ids(snap)]
         assert beds.summary[i, MEAN_Z] == pytest.approx(z.mean() / beds.layout.rows)
         assert beds.m.lacey[i] == pytest.approx(metrics.lacey_index(snap, beds.bin_size))
+
+
+@pytest.mark.parametrize(("n_bands", "bin_size"), [(1, 1), (3, 2), (4, 12), (7, 5)])
+def test_band_and_bin_counts_match_their_formulas(n_bands, bin_size):
+    """measure_bed keeps band and bin indices as running counters; here they are computed
+    from their formulas, cell by cell: band ``min(r * n_bands // depth, n_bands - 1)`` of
+    the column's depth below its surface, bin ``(r // bin_size, c // bin_size)``."""
+    scenario = load_scenario("mixing_medium")
+    beds = BedBatch(scenario, task_params("mixing"), 1, "features", "continuous")
+    beds.load(0, starting_state(scenario, first_test_seeds(1)[0]))
+    beds.step(np.zeros((1, 5)))
+    owner, centre = beds.state["owner"][0], beds.state["centre"][0]
+    lay, n_zones = beds.layout, beds.params.n_zones
+    width = owner.shape[1] - 2
+    surface = np.zeros(width, np.int64)
+    top, cells = np.zeros_like(surface), np.zeros_like(surface)
+    band = np.zeros((2, n_zones * n_bands), np.int64)
+    bins = np.zeros((3, 4000), np.int64)
+    n_bins, _ = measure_bed(owner, centre, lay.species, lay.zone_of_column, n_zones, n_bands,
+                            bin_size, surface, top, band[0], band[1], bins[0], bins[1], bins[2],
+                            cells)  # fmt: skip
+    nb_cols = -(-width // bin_size)
+    assert n_bins == nb_cols * -(-surface.max() // bin_size)
+    want_band, want_bins = np.zeros_like(band), np.zeros_like(bins)
+    for c in range(width):
+        for r in range(surface[c]):
+            q = owner[r + 1, c + 1]
+            if q < 0:
+                continue
+            big = int(not lay.small[q])
+            k = lay.zone_of_column[c] * n_bands + min(r * n_bands // surface[c], n_bands - 1)
+            b = (r // bin_size) * nb_cols + c // bin_size
+            want_band[:, k] += (1, big)
+            want_bins[:2, b] += (1, big)
+    for r, c in centre - 1:
+        if 0 <= r < n_bins // nb_cols * bin_size and 0 <= c < width:
+            want_bins[2, (r // bin_size) * nb_cols + c // bin_size] += 1
+    assert np.array_equal(band, want_band)
+    assert np.array_equal(bins[:, :n_bins], want_bins[:, :n_bins])
+    assert band[1].sum() > 0  # the bed has intruders under its surface
 
 
 @pytest.mark.parametrize("action", ["continuous", "discrete"])

@@ -1,8 +1,8 @@
 """numba options of the engine's kernels, in one place.
 
-- ``KERNEL``: the cycle, lift and batch kernels (and, through ``LEAF``, the sub-steps). On-disk
-  cache; numpy's error model (no Python-semantics checks on
-  integer division and modulo, which cannot divide by zero here).
+- ``KERNEL``: the cycle, lift, batch and measure kernels (and, through ``LEAF``, the
+  sub-steps). On-disk cache; numpy's error model (no Python-semantics checks on integer
+  division and modulo, which cannot divide by zero here).
 - ``LEAF``: the sub-steps, their helpers, the random stream and the lift's per-particle
   helpers (``steps.py``, ``fall.py``, ``rng.py``; ``lift.target_state``, ``lift.lift_to``),
   which allocate nothing and only read and write arrays their caller holds:
@@ -12,7 +12,8 @@
   where this numba's CPU target lists it; without it the results are the same, only slower.
 
 numba's on-disk cache keys a function by its own file, not by these options: after editing this
-file, ``make clean`` (or delete the ``__pycache__`` folders) before running the kernels.
+file, delete the ``__pycache__`` folders (``make clean`` does, and removes ``.venv`` too) before
+running the kernels.
 """
 
 from __future__ import annotations

@@ -18,7 +18,7 @@ import numpy as np
 from seg_env import metrics
 from seg_env.engine import Simulation
 from seg_env.engine.args import SCRATCH_FIELDS, kernel_args
-from seg_env.engine.batch import measure_batch, tap_batch
+from seg_env.engine.batch import tap_batch
 from seg_env.engine.measures import BedMeasures
 from seg_env.engine.rng import seed_stream
 from seg_env.engine.simulation import snapshot_of
@@ -31,11 +31,11 @@ from seg_env.task import (
     TaskParams,
     action_space,
     check_actions,
-    evaluate,
     info_arrays,
     info_of,
     info_row,
     lifts_from_actions,
+    measure_and_evaluate,
     n_features,
     observation_space,
     observe,
@@ -215,8 +215,7 @@ class BedBatch:
                            self.lifts, self.clipped, self.mean_lift)  # fmt: skip
         tap_batch(self.lifts, mask, self.stats, *self.args)
         self.refresh(mask)
-        terms = reward_terms(p, self.summary, self.potential, self.mean_lift)
-        self.potential = np.where(mask, self.summary[:, POTENTIAL], self.potential)
+        terms = reward_terms(p, self.summary, self.potential, self.mean_lift, mask)
         return terms, terminated(p, self.summary, self.n_intruders)
 
     def lifts_of(self, actions: Any) -> tuple[np.ndarray, np.ndarray]:
@@ -236,15 +235,14 @@ class BedBatch:
     def refresh(self, mask: np.ndarray) -> None:
         """Measure the lattices in ``mask`` and evaluate the task on them."""
         m, lay = self.m, self.layout
-        measure_batch(mask, self.state["owner"], self.state["centre"], lay.species,
-                      lay.zone_of_column, self.params.n_zones, self.params.n_bands,
-                      self.bin_size, m.surface, m.top_owner, m.band_total, m.band_intruder,
-                      m.bin_total, m.bin_intruder, m.bin_particles, m.column_cells, m.n_bins,
-                      m.lacey)  # fmt: skip
-        evaluate(mask, self.state["centre"], lay.small, lay.intruders, m.surface, m.top_owner,
-                 m.band_intruder, m.band_total, lay.zone_of_column, lay.zone_columns,
-                 float(lay.rows), self.state["counters"], float(self.params.horizon),
-                 self.summary, self.at_top, self.features)  # fmt: skip
+        measure_and_evaluate(mask, self.state["owner"], self.state["centre"], lay.species,
+                             lay.zone_of_column, self.params.n_zones, self.params.n_bands,
+                             self.bin_size, m.surface, m.top_owner, m.band_total,
+                             m.band_intruder, m.bin_total, m.bin_intruder, m.bin_particles,
+                             m.column_cells, m.n_bins, m.lacey, lay.small, lay.intruders,
+                             lay.zone_columns, float(lay.rows), self.state["counters"],
+                             float(self.params.horizon), self.summary, self.at_top,
+                             self.features)  # fmt: skip
 
     # ------------------------------------------------------------------ reading
 

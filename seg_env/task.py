@@ -39,6 +39,7 @@ from gymnasium import spaces
 from numba import njit
 
 from seg_env.codes import SMALL, SPECIES_VOID, WALL
+from seg_env.engine.batch import measure_batch
 from seg_env.scenario import Scenario
 
 TASK_NAMES = ("mixing", "separation")
@@ -278,6 +279,22 @@ def lifts_from_actions(actions, discrete, max_lift, zone_centres, attenuation, m
 
 
 @njit(cache=True)
+def measure_and_evaluate(mask, owner, centre, species, zone_of_column, n_zones, n_bands,
+                         bin_size, surface, top_owner, band_total, band_intruder, bin_total,
+                         bin_intruder, bin_particles, column_cells, n_bins, lacey, small,
+                         intruders, zone_columns, rows, counters, horizon, summary, at_top,
+                         features):  # fmt: skip
+    """:func:`seg_env.engine.batch.measure_batch` then :func:`evaluate`, in one call from
+    Python (a single env's step pays one dispatch, not two)."""
+    measure_batch(mask, owner, centre, species, zone_of_column, n_zones, n_bands, bin_size,
+                  surface, top_owner, band_total, band_intruder, bin_total, bin_intruder,
+                  bin_particles, column_cells, n_bins, lacey)  # fmt: skip
+    evaluate(mask, centre, small, intruders, surface, top_owner, band_intruder, band_total,
+             zone_of_column, zone_columns, rows, counters, horizon, summary, at_top,
+             features)  # fmt: skip
+
+
+@njit(cache=True)
 def evaluate(mask, centre, small, intruders, surface, top_owner, band_intruder, band_total,
              zone_of_column, zone_columns, rows, counters, horizon, summary, at_top,
              features):  # fmt: skip
@@ -364,26 +381,55 @@ def observe(mode: str, layout: TaskLayout, owner: np.ndarray, surface: np.ndarra
     return np.concatenate([surface / layout.rows, top], axis=1).astype(np.float32)
 
 
-def reward_terms(params: TaskParams, summary: np.ndarray, potential_before: np.ndarray,
-                 mean_lift: np.ndarray) -> dict[str, np.ndarray]:  # fmt: skip
-    """The reward terms of each lattice for the cycle just run (arrays ``(N,)``)."""
-    energy = -params.energy_cost * mean_lift / params.max_lift
-    if params.name == "mixing":
-        s = summary[:, S_INDEX]
-        return {"segregation": -params.segregation_weight * np.abs(np.where(np.isnan(s), 0, s)),
-                "energy": energy}  # fmt: skip
-    return {
-        "time": np.full(summary.shape[0], -params.time_cost),
-        "energy": energy,
-        "progress": params.progress_weight * (summary[:, POTENTIAL] - potential_before),
-    }
+#: the reward terms of each task, in the order they are summed
+TERM_KEYS = {"mixing": ("segregation", "energy"), "separation": ("time", "energy", "progress")}
+
+
+@njit(cache=True)
+def rewards_into(mask, mixing, segregation_weight, energy_cost, max_lift, time_cost,
+                 progress_weight, summary, mean_lift, potential, terms):  # fmt: skip
+    """The reward terms (``TERM_KEYS``' order, ``terms`` ``(k, N)``) of each lattice ``i`` with
+    ``mask[i]`` for the cycle just run; ``potential[i]`` (the separation potential at the last
+    observation) becomes the new one. The others' terms are left as they were."""
+    for i in range(summary.shape[0]):
+        if not mask[i]:
+            continue
+        energy = -energy_cost * mean_lift[i] / max_lift
+        if mixing:
+            s = summary[i, S_INDEX]
+            terms[0, i] = -segregation_weight * abs(0.0 if np.isnan(s) else s)
+            terms[1, i] = energy
+        else:
+            terms[0, i] = -time_cost
+            terms[1, i] = energy
+            terms[2, i] = progress_weight * (summary[i, POTENTIAL] - potential[i])
+        potential[i] = summary[i, POTENTIAL]
+
+
+def reward_terms(
+    params: TaskParams,
+    summary: np.ndarray,
+    potential: np.ndarray,
+    mean_lift: np.ndarray,
+    mask: np.ndarray | None = None,
+) -> dict[str, np.ndarray]:
+    """The reward terms of each lattice (in ``mask``, default all) for the cycle just run
+    (arrays ``(N,)``, keyed by ``TERM_KEYS``); ``potential`` (the potential at the last
+    observation) is updated in place to the new one."""
+    n = summary.shape[0]
+    mask = np.ones(n, bool) if mask is None else mask
+    keys = TERM_KEYS[params.name]
+    terms = np.zeros((len(keys), n))
+    rewards_into(mask, params.name == "mixing", float(params.segregation_weight),
+                 float(params.energy_cost), float(params.max_lift), float(params.time_cost),
+                 float(params.progress_weight), summary, mean_lift, potential,
+                 terms)  # fmt: skip
+    return dict(zip(keys, terms, strict=True))
 
 
 def zero_terms(params: TaskParams, n: int) -> dict[str, np.ndarray]:
     """The reward terms of a reset (all zero), with the task's keys."""
-    keys = ("segregation", "energy") if params.name == "mixing" else ("time", "energy",
-                                                                       "progress")  # fmt: skip
-    return {k: np.zeros(n) for k in keys}
+    return {k: np.zeros(n) for k in TERM_KEYS[params.name]}
 
 
 def total_reward(terms: dict[str, np.ndarray]) -> np.ndarray:

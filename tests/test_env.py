@@ -299,9 +299,9 @@ def test_kernels_compile_once_per_signature_over_a_rollout():
         cycle.settle,
         pour.pour,
         batch.tap_batch,
-        batch.measure_batch,
+        task.measure_and_evaluate,  # measure_batch and evaluate, called from it
+        task.rewards_into,
         task.lifts_from_actions,
-        task.evaluate,
     )
     for kernel in kernels:
         assert len(kernel.signatures) == 1, kernel

@@ -33,21 +33,28 @@ def measure_bed(owner, centre, species, zone_of_column, n_zones, n_bands, bin_si
     """
     height = owner.shape[0] - 2
     width = owner.shape[1] - 2
+    # the highest row that holds a particle cell: the empty rows above the bed are skipped a
+    # row at a time (a maximum over the row, which the compiler vectorises), not a cell at a time
+    highest = -1
+    for r in range(height - 1, -1, -1):
+        most = VOID
+        for c in range(width):
+            most = max(most, owner[r + 1, c + 1])
+        if most >= 0:
+            highest = r
+            break
     top = 0
     for c in range(width):
         s = 0
         o = VOID
-        cells = 0
-        for r in range(height - 1, -1, -1):
+        for r in range(highest, -1, -1):
             q = owner[r + 1, c + 1]
             if q >= 0:
-                if s == 0:
-                    s = r + 1
-                    o = q
-                cells += 1
+                s = r + 1
+                o = q
+                break
         surface[c] = s
         top_owner[c] = o
-        column_cells[c] = cells
         if s > top:
             top = s
     band_total[:] = 0
@@ -68,11 +75,13 @@ def measure_bed(owner, centre, species, zone_of_column, n_zones, n_bands, bin_si
         scaled = 0  # r * n_bands
         bin_base = 0  # (r // bin_size) * nb_cols
         in_bin = 0  # r % bin_size
+        cells = 0
         for r in range(surface[c]):
             while band < n_bands - 1 and (band + 1) * depth <= scaled:
                 band += 1
             q = owner[r + 1, c + 1]
             if q >= 0:
+                cells += 1
                 k = zone_base + band
                 b = bin_base + bin_col
                 band_total[k] += 1
@@ -85,11 +94,20 @@ def measure_bed(owner, centre, species, zone_of_column, n_zones, n_bands, bin_si
             if in_bin == bin_size:
                 in_bin = 0
                 bin_base += nb_cols
+        column_cells[c] = cells
+    # each particle's bin by its centre: the bins of the rows and columns tabulated first (an
+    # integer division per particle cost about as much as the rest of this function)
+    row_base = np.empty(nb_rows * bin_size, np.int64)
+    for r in range(nb_rows * bin_size):
+        row_base[r] = (r // bin_size) * nb_cols
+    col_bin = np.empty(width, np.int64)
+    for c in range(width):
+        col_bin[c] = c // bin_size
     for p in range(centre.shape[0]):
         r = centre[p, 0] - 1
         c = centre[p, 1] - 1
         if 0 <= r < nb_rows * bin_size and 0 <= c < width:
-            bin_particles[(r // bin_size) * nb_cols + c // bin_size] += 1
+            bin_particles[row_base[r] + col_bin[c]] += 1
     return n_bins, lacey(bin_total[:n_bins], bin_intruder[:n_bins], bin_particles[:n_bins])
 
 

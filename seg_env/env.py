@@ -137,6 +137,9 @@ class VibratoryBedEnv(TaskAttributes, gym.Env):
     - v1, engine rules part 3: `dynamics.friction` defaults to 0 (was 0.2), set against the
       DEM's rebound of a grain dropped on a crystal (docs/model.md, Knobs): the default
       dynamics change, so episodes of the same seed differ from earlier v1 releases.
+    - v1, engine rules part 3: `dynamics.fall` accepts a third experimental update,
+      `unzip`, the rigid fall started from the bottom up (docs/model.md); the default,
+      `rigid`, and the other updates are unchanged bit for bit.
     - v1, engine rules part 3: `dynamics.fall` accepts two experimental updates,
       `lowest_first` and `synchronous_drop` (docs/model.md); the default, `rigid`, and so
       the default dynamics, are unchanged bit for bit.

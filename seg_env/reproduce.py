@@ -384,8 +384,9 @@ def calibration(seeds: range, cycles: int) -> str:
     probe = f"`{name}`, uniform h = {h}, {probe_cycles} cycles"
     lines = ["## Calibration: the fall, the collisions, the lift profile", "",
              "The paper's synchronous update, the rigid fall, the rigid fall taken exactly "
-             "lowest first (`lowest_first`) and the synchronous update with the drop of two "
-             "rows as its straight down (`synchronous_drop`), the last two experiments "
+             "lowest first (`lowest_first`), the synchronous update with the drop of two "
+             "rows as its straight down (`synchronous_drop`) and the rigid fall started "
+             "from the bottom up (`unzip`), the last three experiments "
              "(docs/model.md, the last sections): "
              f"median T_all of `fig14_medium` and `fig15_large` and Fig 12's split after "
              f"{cycles} cycles, the heap and roll (centre − wall tracer displacement) of "
@@ -401,6 +402,7 @@ def calibration(seeds: range, cycles: int) -> str:
         ("rigid (default)", {"fall": "rigid"}),
         ("lowest_first (experiment)", {"fall": "lowest_first"}),
         ("synchronous_drop (experiment)", {"fall": "synchronous_drop"}),
+        ("unzip (experiment)", {"fall": "unzip"}),
     ]
     for label, dynamics in variants:
         cells = []
@@ -435,7 +437,8 @@ def calibration(seeds: range, cycles: int) -> str:
         "The lift profile and the update against the amplitude (Fig 16): median T_all at "
         "each centre lift h, with each scenario's `wall_layer` profile and the smooth "
         "`parabolic` one (same `edge_ratio`), in the rigid fall (the default), in the "
-        "paper's synchronous update, in `lowest_first` and in `synchronous_drop`.",
+        "paper's synchronous update, in `lowest_first`, in `synchronous_drop` and in "
+        "`unzip`.",
         "",
         "| scenario | profile | fall | h = 1 | h = 2 | h = 3 | h = 4 | h = 5 |",
         "| --- | --- | --- | --- | --- | --- | --- | --- |",
@@ -515,10 +518,12 @@ LIFT_ROWS = (
     ("fig14_medium", "wall_layer", "synchronous"),
     ("fig14_medium", "wall_layer", "lowest_first"),
     ("fig14_medium", "wall_layer", "synchronous_drop"),
+    ("fig14_medium", "wall_layer", "unzip"),
     ("fig15_large", "wall_layer", "rigid"),
     ("fig15_large", "wall_layer", "synchronous"),
     ("fig15_large", "wall_layer", "lowest_first"),
     ("fig15_large", "wall_layer", "synchronous_drop"),
+    ("fig15_large", "wall_layer", "unzip"),
 )
 
 

@@ -23,7 +23,7 @@ PROFILE_SHAPES = ("uniform", "wall_layer", "parabolic", "linear", "cosine")
 INITIAL_METHODS = ("pour", "layered", "explicit")
 #: The values of ``dynamics.fall``, the default (``Dynamics.fall``) first: the order in which
 #: the report's tables list them.
-FALL_MODES = ("rigid", "synchronous", "lowest_first", "synchronous_drop")
+FALL_MODES = ("rigid", "synchronous", "lowest_first", "synchronous_drop", "unzip")
 
 
 def scenario_dir() -> Path:

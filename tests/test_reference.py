@@ -83,6 +83,7 @@ def test_kernels_match_the_reference_step_by_step(seed, width, small, friction, 
         (1004, {"fall": "rigid"}),
         (1004, {"fall": "lowest_first"}),
         (1005, {"fall": "synchronous_drop"}),
+        (1004, {"fall": "unzip"}),
     ],
 )
 def test_full_settle_equals_settling_one_sub_step_at_a_time(seed, fall):
@@ -110,11 +111,11 @@ def test_full_settle_equals_settling_one_sub_step_at_a_time(seed, fall):
     ("seed", "fall"),
     [(1000, "rigid"), (1001, "rigid"), (1002, "rigid"), (1000, "lowest_first"),
      (1001, "lowest_first"), (1000, "synchronous_drop"), (1001, "synchronous_drop"),
-     (1002, "synchronous_drop")],
+     (1002, "synchronous_drop"), (1000, "unzip"), (1001, "unzip"), (1002, "unzip")],
 )  # fmt: skip
 def test_the_other_falls_match_the_reference(seed, fall):
-    """The rigid fall, its exact order and the synchronous update with drops (the paper's
-    own update is checked above, with its collisions)."""
+    """The rigid fall, its exact order, its unzipped start and the synchronous update with
+    drops (the paper's own update is checked above, with its collisions)."""
     data = scenario(18, 110, 0.2, 0.5)
     data["dynamics"].update({"fall": fall})
     sim = Simulation(load_scenario(data), seed=seed)
@@ -130,7 +131,9 @@ def test_the_other_falls_match_the_reference(seed, fall):
                 break
 
 
-@pytest.mark.parametrize("fall", ["rigid", "synchronous", "lowest_first", "synchronous_drop"])
+@pytest.mark.parametrize(
+    "fall", ["rigid", "synchronous", "lowest_first", "synchronous_drop", "unzip"]
+)
 @pytest.mark.parametrize(
     ("species", "disk", "grains"),
     [
@@ -187,7 +190,7 @@ def test_synchronous_drop_drops_a_free_disk_and_a_free_grain_straight_down():
             assert np.array_equal(state.centre[:, 1], start[:, 1])
 
 
-@pytest.mark.parametrize("fall", ["rigid", "synchronous", "synchronous_drop"])
+@pytest.mark.parametrize("fall", ["rigid", "synchronous", "synchronous_drop", "unzip"])
 def test_the_pour_matches_the_reference(fall):
     """The pour from either row parity, placed and fallen, draw for draw."""
     from seg_env.engine.args import kernel_args
@@ -267,3 +270,23 @@ def test_a_lift_into_the_lid_is_cut_back_alike(lift):
         assert sim.state.centre[:, 0].max() < sim.state.owner.shape[0] - 1  # under the lid
         assert np.all(sim.state.centre[:, 0] >= before)
         assert (sim.state.owner >= 0).sum() == 48  # one cell each, none lost or doubled
+
+
+@pytest.mark.parametrize("fall", ["rigid", "unzip"])
+def test_unzip_starts_a_lifted_bed_from_the_bottom_up(fall):
+    """A crystal lifted 4 rows: in ``rigid`` the whole bed falls in the first sub-step; in
+    ``unzip`` only its bottom row does (the rows above wait for the cells under them to be
+    left), and one more row in the next sub-step."""
+    sim = Simulation(load_scenario("pile_small").with_dynamics(fall=fall), seed=1003)
+    kernel_lift(sim, np.full(sim.width, 4, np.int64))
+    lifted = sim.state.centre.copy()
+    kernel_substep(sim)
+    moved = np.flatnonzero((sim.state.centre != lifted).any(axis=1))
+    bottom = lifted[:, 0] == lifted[:, 0].min()
+    if fall == "rigid":
+        assert moved.size == len(lifted)
+    else:
+        assert set(moved) == set(np.flatnonzero(bottom))
+        kernel_substep(sim)
+        moved = np.flatnonzero((sim.state.centre != lifted).any(axis=1))
+        assert set(moved) == set(np.flatnonzero(lifted[:, 0] <= lifted[:, 0].min() + 1))

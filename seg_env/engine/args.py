@@ -25,6 +25,7 @@ from seg_env.codes import (
     FALL_RIGID,
     FALL_SYNCHRONOUS,
     FALL_SYNCHRONOUS_DROP,
+    FALL_UNZIP,
     SQRT3_HALF,
 )
 from seg_env.engine.templates import ShapeTables
@@ -41,7 +42,8 @@ REPOSE_WINDOWS = range(4, 17)  # columns a surface grain looks ahead to judge th
 def fall_code(dyn: Dynamics) -> int:
     """The kernels' code for ``dynamics.fall``."""
     codes = {"rigid": FALL_RIGID, "synchronous": FALL_SYNCHRONOUS, "lowest_first":
-             FALL_LOWEST_FIRST, "synchronous_drop": FALL_SYNCHRONOUS_DROP}  # fmt: skip
+             FALL_LOWEST_FIRST, "synchronous_drop": FALL_SYNCHRONOUS_DROP,
+             "unzip": FALL_UNZIP}  # fmt: skip
     return codes[dyn.fall]
 
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from seg_env.codes import FALL_LOWEST_FIRST, FALL_RIGID
+from seg_env.codes import FALL_LOWEST_FIRST, FALL_RIGID, FALL_UNZIP
 from seg_env.engine.fall import substep, substep_rigid
 from seg_env.engine.jit import KERNEL
 from seg_env.engine.lift import even_lift, lift_bed
@@ -14,8 +14,8 @@ from seg_env.engine.lift import even_lift, lift_bed
 @njit(inline="always", **KERNEL)
 def substep_any(lat, tab, prm, scr, now, heads, tails, woken):
     """One sub-step of the update that ``prm``'s fall mode names (both rigid orders share
-    :func:`substep_rigid`, both synchronous ones :func:`substep`)."""
-    if prm[3] == FALL_RIGID or prm[3] == FALL_LOWEST_FIRST:
+    :func:`substep_rigid`, and so does ``unzip``; both synchronous ones :func:`substep`)."""
+    if prm[3] == FALL_RIGID or prm[3] == FALL_LOWEST_FIRST or prm[3] == FALL_UNZIP:
         return substep_rigid(*lat, *tab, *prm, *scr, now, heads, tails, woken)
     return substep(*lat, *tab, *prm, *scr, now)
 

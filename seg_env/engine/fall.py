@@ -19,6 +19,7 @@ from seg_env.codes import (
     FALL,
     FALL_LOWEST_FIRST,
     FALL_SYNCHRONOUS_DROP,
+    FALL_UNZIP,
     N_DIRECTIONS,
     REST,
     ROLL_CELLS,
@@ -48,7 +49,7 @@ from seg_env.engine.steps import (
     wake_around,
 )
 
-MOVED, PENDING, VISITED, MARKED = 1, 2, 4, 8  # bits of ``flags`` in the rigid sub-step
+MOVED, PENDING, VISITED, MARKED, STARTED = 1, 2, 4, 8, 16  # bits of ``flags`` in the rigid sub-step
 
 
 @njit(inline="always", **LEAF)
@@ -234,7 +235,11 @@ def substep_rigid(owner, counters, centre, kind, vdir, speed, rng, cells, ncells
        queued in id order: at or above the current row in this pass, below it in the next.
        Passes repeat while a queue is left. ``lowest_first`` (``FALL_LOWEST_FIRST``, an
        experiment: docs/model.md) has one pass: a particle queued below the current row is
-       taken next, so the lowest queued particle always moves first.
+       taken next, so the lowest queued particle always moves first. ``unzip``
+       (``FALL_UNZIP``, an experiment: docs/model.md) starts a bed from the bottom up: a
+       particle that leaves rest in this sub-step may enter only cells that were vacant at its
+       start (those left in it are stamped with ``now``), so a resting layer follows the one
+       under it a sub-step later; once moving it follows at once, as in ``rigid``.
     4. Collisions, in the order the particles were first taken, for those that did not move.
 
     ``flags``, ``heads``/``tails`` ((2, H), all -1 between sub-steps), ``move`` (the queue
@@ -262,6 +267,7 @@ def substep_rigid(owner, counters, centre, kind, vdir, speed, rng, cells, ncells
     n_moved = 0
     height = owner.shape[0]
     exact = fall_mode == FALL_LOWEST_FIRST  # one pass, always the lowest queued row next
+    unzip = fall_mode == FALL_UNZIP  # a particle leaving rest enters only cells vacant at start
     while True:
         later = 0
         row = 0
@@ -294,8 +300,14 @@ def substep_rigid(owner, counters, centre, kind, vdir, speed, rng, cells, ncells
                         continue
                     vdir[p] = FALL
                     speed[p] = 0
+                    flags[p] |= STARTED
+                starting = unzip and (flags[p] & STARTED) != 0
+                if starting:  # the cells left in this sub-step are not open to it yet
+                    free_sw = free_sw and stamp[r - 1, c - 1 + par] != now
+                    free_se = free_se and stamp[r - 1, c + par] != now
                 drop = (r >= 2 and owner[r - 2, c] == VOID and (free_sw or o_sw == WALL)
-                        and (free_se or o_se == WALL))  # fmt: skip
+                        and (free_se or o_se == WALL)
+                        and not (starting and stamp[r - 2, c] == now))  # fmt: skip
             else:
                 if vdir[p] == REST:
                     go = rest_step(owner, p, r, c, par, t, now, lead, nlead, contact,
@@ -303,9 +315,18 @@ def substep_rigid(owner, counters, centre, kind, vdir, speed, rng, cells, ncells
                     if go == STAY:
                         continue
                     start_moving(vdir, speed, p, go)
+                    flags[p] |= STARTED
+                starting = unzip and (flags[p] & STARTED) != 0
                 free_sw = edge_vacant(owner, r, c, par, t, SW, lead, nlead)
                 free_se = edge_vacant(owner, r, c, par, t, SE, lead, nlead)
                 drop = vdir[p] == FALL and drop_free(owner, r, c, par, t, extent, lead, nlead)
+                if starting:  # the cells left in this sub-step are not open to it yet
+                    sw_old = edge_unclaimed(stamp, now, r, c, par, t, SW, lead, nlead)
+                    se_old = edge_unclaimed(stamp, now, r, c, par, t, SE, lead, nlead)
+                    free_sw = free_sw and sw_old
+                    free_se = free_se and se_old
+                    drop = drop and sw_old and se_old and edge_unclaimed(
+                        stamp, now, r, c, par, t, DOWN2, lead, nlead)  # fmt: skip
             d = vdir[p]
             if d == FALL:  # straight down, or a diagonal (landing on a grain)
                 if drop:
@@ -323,7 +344,9 @@ def substep_rigid(owner, counters, centre, kind, vdir, speed, rng, cells, ncells
                 if owner[nr, nc] != VOID:
                     continue
                 step = d
-            elif edge_vacant(owner, r, c, par, t, d, lead, nlead):
+            elif edge_vacant(owner, r, c, par, t, d, lead, nlead) and not (
+                starting and not edge_unclaimed(stamp, now, r, c, par, t, d, lead, nlead)
+            ):
                 step = d
             else:
                 continue
@@ -347,6 +370,8 @@ def substep_rigid(owner, counters, centre, kind, vdir, speed, rng, cells, ncells
             for j in range(1 if single else ntrail[t, par, step]):
                 vr = r if single else r + trail[t, par, step, j, 0]
                 vc = c if single else c + trail[t, par, step, j, 1]
+                if unzip:
+                    stamp[vr, vc] = now
                 for e in range(N_DIRECTIONS):
                     er, ec = neighbour(vr, vc, e)
                     o = owner[er, ec]

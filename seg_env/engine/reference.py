@@ -277,10 +277,13 @@ class ReferenceLattice:
         self.counters[2] += 1
         return len(active), len(moves)
 
-    def fall_step(self, p: int) -> int:
-        """The rigid fall's move of a FALL particle, or -1 when it has landed."""
-        sw, se = self.free(p, SW), self.free(p, SE)
-        if self.can_drop(p):
+    def fall_step(self, p: int, closed: set[tuple[int, int]] = frozenset()) -> int:
+        """The rigid fall's move of a FALL particle, or -1 when it has landed; ``closed``:
+        cells it may not enter or pass (``unzip``'s cells left in this sub-step)."""
+        sw = self.free(p, SW) and not self.entered(p, SW) & closed
+        se = self.free(p, SE) and not self.entered(p, SE) & closed
+        if self.can_drop(p) and not (self.entered(p, DOWN2) | self.entered(p, SW)
+                                     | self.entered(p, SE)) & closed:  # fmt: skip
             return DOWN2
         if sw and se:
             return SW if self.stream.rand_below(2) == 0 else SE
@@ -292,12 +295,14 @@ class ReferenceLattice:
         """One sub-step of ``dynamics.fall``'s update."""
         if fall in ("synchronous", "synchronous_drop"):
             return self.substep(drops=fall == "synchronous_drop")
-        return self.substep_rigid(lowest_first=fall == "lowest_first")
+        return self.substep_rigid(lowest_first=fall == "lowest_first", unzip=fall == "unzip")
 
-    def substep_rigid(self, lowest_first: bool = False) -> tuple[int, int]:
+    def substep_rigid(self, lowest_first: bool = False, unzip: bool = False) -> tuple[int, int]:
         """The ``rigid`` fall: one at a time, lowest first, from a queue keyed by (pass, lowest
         row, order of queueing); a move queues the particles beside the cells it left.
-        ``lowest_first``: one pass, so the lowest queued particle always goes next."""
+        ``lowest_first``: one pass, so the lowest queued particle always goes next.
+        ``unzip``: a particle that leaves rest in this sub-step may not enter (or pass) the
+        cells left in it."""
         self.counters[1] += 1
         now = self.counters[1]
         candidates = []
@@ -329,6 +334,8 @@ class ReferenceLattice:
             push(p, 0)
         moved: set[int] = set()
         visited: list[int] = []
+        started: set[int] = set()  # left rest in this sub-step's queue
+        vacated: set[tuple[int, int]] = set()  # cells left in this sub-step
         while queue:
             pass_, row, _, p = heapq.heappop(queue)
             queued.discard(p)
@@ -339,12 +346,14 @@ class ReferenceLattice:
                 if go == STAY:
                     continue
                 self.start(p, go)
+                started.add(p)
+            closed = vacated if unzip and p in started else frozenset()
             d = self.vdir[p]
             if d == FALL:
-                step = self.fall_step(p)
+                step = self.fall_step(p, closed)
                 if step < 0:
                     continue
-            elif self.free(p, d):
+            elif self.free(p, d) and not self.entered(p, d) & closed:
                 step = d
             else:
                 continue
@@ -352,6 +361,8 @@ class ReferenceLattice:
             self._apply(p, step)
             moved.add(p)
             left -= self.cells_at(p, self.centre[p])
+            if unzip:
+                vacated |= left
             touching = {self.blocked_by(self.stepped(cell, e)) for cell in left
                         for e in range(N_DIRECTIONS)}  # fmt: skip
             for q in sorted(o for o in touching if o >= 0 and o != p and o not in moved

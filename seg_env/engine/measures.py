@@ -34,7 +34,7 @@ def measure_bed(owner, centre, species, zone_of_column, n_zones, n_bands, bin_si
     height = owner.shape[0] - 2
     width = owner.shape[1] - 2
     # the highest row that holds a particle cell: the empty rows above the bed are skipped a
-    # row at a time (a maximum over the row, which the compiler vectorises), not a cell at a time
+    # row at a time (a maximum over the row, no branch per cell)
     highest = -1
     for r in range(height - 1, -1, -1):
         most = VOID
@@ -95,8 +95,8 @@ def measure_bed(owner, centre, species, zone_of_column, n_zones, n_bands, bin_si
                 in_bin = 0
                 bin_base += nb_cols
         column_cells[c] = cells
-    # each particle's bin by its centre: the bins of the rows and columns tabulated first (an
-    # integer division per particle cost about as much as the rest of this function)
+    # each particle's bin by its centre: the bins of the rows and columns tabulated first, not
+    # two integer divisions per particle (about 2 of this function's 12 us on mixing_medium)
     row_base = np.empty(nb_rows * bin_size, np.int64)
     for r in range(nb_rows * bin_size):
         row_base[r] = (r // bin_size) * nb_cols

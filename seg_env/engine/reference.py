@@ -280,10 +280,13 @@ class ReferenceLattice:
     def fall_step(self, p: int, closed: set[tuple[int, int]] = frozenset()) -> int:
         """The rigid fall's move of a FALL particle, or -1 when it has landed; ``closed``:
         cells it may not enter or pass (``unzip``'s cells left in this sub-step)."""
-        sw = self.free(p, SW) and not self.entered(p, SW) & closed
-        se = self.free(p, SE) and not self.entered(p, SE) & closed
-        if self.can_drop(p) and not (self.entered(p, DOWN2) | self.entered(p, SW)
-                                     | self.entered(p, SE)) & closed:  # fmt: skip
+
+        def open_(d: int) -> bool:  # no cell of the move is closed
+            return not closed or not self.entered(p, d) & closed
+
+        sw = self.free(p, SW) and open_(SW)
+        se = self.free(p, SE) and open_(SE)
+        if self.can_drop(p) and open_(DOWN2) and open_(SW) and open_(SE):
             return DOWN2
         if sw and se:
             return SW if self.stream.rand_below(2) == 0 else SE
@@ -353,7 +356,7 @@ class ReferenceLattice:
                 step = self.fall_step(p, closed)
                 if step < 0:
                     continue
-            elif self.free(p, d) and not self.entered(p, d) & closed:
+            elif self.free(p, d) and (not closed or not self.entered(p, d) & closed):
                 step = d
             else:
                 continue

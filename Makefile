@@ -49,7 +49,7 @@ bench: install
 
 # PPO on both tasks and every schedule on the evaluation seeds -> docs/benchmarks.md.
 baselines: install
-	$(PY) -m agents.report
+	$(PY) -m seg_env.agents.report
 
 format: install
 	$(VENV)/bin/ruff format .

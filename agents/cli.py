@@ -8,19 +8,14 @@ from pathlib import Path
 from typing import Any
 
 import yaml
+from seg_env.agents import harness
+from seg_env.agents.mpc import MPC, STREAMS, parse_spec
+from seg_env.agents.schedules import available_schedules, make_schedule
 
-from agents import harness
-from agents.mpc import MPC, STREAMS, parse_spec
-from agents.schedules import available_schedules, make_schedule
-from seg_env import ENV_IDS, backend
+from seg_env import backend
 from seg_env.backend import LOCAL, Backend, chunks, run_tasks, set_threads
-from seg_env.env import VibratoryBedEnv
-
-
-def task_of(env_id: str) -> str:
-    if env_id not in ENV_IDS:
-        raise ValueError(f"--env: got {env_id!r}, expected one of {list(ENV_IDS)}")
-    return "mixing" if "Mixing" in env_id else "separation"
+from seg_env.envs.env import VibratoryBedEnv
+from seg_env.envs.registry import ENV_IDS, task_of
 
 
 def resolve_policy(spec: str, env_id: str) -> tuple[Any, str, dict]:
@@ -37,7 +32,7 @@ def resolve_policy(spec: str, env_id: str) -> tuple[Any, str, dict]:
     check_policy(spec)
     path = Path(spec)
     folder = path if path.is_dir() else path.parent
-    from agents.ppo import load_model
+    from seg_env.agents.ppo import load_model
 
     config = folder / "config.yml"
     env_kwargs = yaml.safe_load(config.read_text()).get("env_kwargs", {}) if config.exists() else {}
@@ -59,7 +54,7 @@ def parse_seeds(text: str | None, episodes: int) -> list[int]:
 
 def shipped_folder(spec: str) -> str | Path:
     """A shipped model's name (agents/models/) -> its folder; anything else as it is."""
-    from agents.ppo import shipped_models
+    from seg_env.agents.ppo import shipped_models
 
     return shipped_models().get(spec, spec)
 
@@ -164,7 +159,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
 
 
 def cmd_train(args: argparse.Namespace) -> int:
-    from agents import ppo
+    from seg_env.agents import ppo
 
     if args.algo != "ppo":
         raise ValueError(f"--algo: got {args.algo!r}, expected 'ppo'")
@@ -180,7 +175,7 @@ def cmd_train(args: argparse.Namespace) -> int:
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
-    from agents import sweep
+    from seg_env.agents import sweep
 
     cfg = sweep.load_sweep(args.config)
     on = backend.from_args(args)
@@ -228,8 +223,9 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
                            "Ray Tune) for the best fixed schedule")  # fmt: skip
     sweep.add_argument("config", help="a sweep file (configs/sweeps/*.yaml)")
     sweep.add_argument("--out", help="output folder (default runs/sweeps/<name>)")
-    sweep.add_argument("--schedules-file", help="where the best schedule is written (default "
-                       "configs/agents/tuned_schedules.yaml, the file evaluate, benchmark "
-                       "and make baselines read)")  # fmt: skip
+    sweep.add_argument("--schedules-file", help="where the best schedule is written (default: "
+                       "tuned_schedules.yaml in the user folder, $SEG_ENV_HOME, which "
+                       "evaluate, benchmark and make baselines read beside the bundled one; "
+                       "configs/agents/tuned_schedules.yaml ships it with a release)")  # fmt: skip
     backend.add_options(sweep)
     sweep.set_defaults(run=cmd_sweep)

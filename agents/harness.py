@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from seg_env.vector import VibratoryBedVectorEnv
+from seg_env.envs.vector import VibratoryBedVectorEnv
 
 EVAL_SEED_BASE = 10_000  # evaluation seeds are 10000, 10001, ...: never used for training
 # two-sided 95 % Student t quantiles for 1..30 degrees of freedom (then the normal 1.96)

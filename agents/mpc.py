@@ -37,7 +37,7 @@ from typing import Any
 
 import numpy as np
 
-from seg_env.task import POTENTIAL, S_INDEX
+from seg_env.envs.task import POTENTIAL, S_INDEX
 
 STREAMS = ("clairvoyant", "fresh")
 RISE_CYCLES = 20.0  # separation's end value: cycles per unit of potential still to gain
@@ -45,7 +45,7 @@ RISE_CYCLES = 20.0  # separation's end value: cycles per unit of potential still
 
 class MPC:
     """The planner; ``plan(venv, live)`` gives the actions of every env of ``venv`` (a
-    :class:`~seg_env.vector.VibratoryBedVectorEnv`) for this cycle."""
+    :class:`~seg_env.envs.vector.VibratoryBedVectorEnv`) for this cycle."""
 
     def __init__(self, task: str, k: int = 32, horizon: int = 10, stream: str = "clairvoyant",
                  sigma: float = 0.3, env_kwargs: dict | None = None) -> None:  # fmt: skip
@@ -70,13 +70,14 @@ class MPC:
 
     def bank(self, venv: Any) -> np.ndarray:
         """The schedules' steady profiles, as actions ``(b, n_zones)``."""
-        from agents.cli import task_of
-        from agents.schedules import make_schedule, tuned_schedules
+        from seg_env.agents.schedules import make_schedule, tuned_schedules
+
+        from seg_env.envs.registry import ENVS
 
         base = venv.unwrapped
         rows = [np.full(base.n_zones, float(h)) for h in range(0, base.max_lift + 1)]
         tuned = [name for name, entry in tuned_schedules().items()
-                 if task_of(entry["env"]) == self.task]  # fmt: skip
+                 if entry.get("env") in ENVS and ENVS[entry["env"]].task == self.task]  # fmt: skip
         for name in ("centre_peaked", "inverse", *tuned):
             schedule = make_schedule(name, venv)
             rows.append(np.asarray(schedule.lifts(0, np.zeros(1)), float))
@@ -93,7 +94,7 @@ class MPC:
     # ------------------------------------------------------------------ planning
 
     def planner(self, venv: Any, n: int) -> Any:
-        from seg_env.vector import VibratoryBedVectorEnv
+        from seg_env.envs.vector import VibratoryBedVectorEnv
 
         if self._planner is None or self._planner.num_envs != n * self.k:
             if self._planner is not None:

@@ -8,15 +8,18 @@ from __future__ import annotations
 
 import ast
 import time
+from importlib.resources.abc import Traversable
 from pathlib import Path
 from typing import Any
 
 import yaml
+from seg_env.agents.sb3 import SB3VecEnv
 
-from agents.sb3 import SB3VecEnv
-from seg_env.vector import VibratoryBedVectorEnv
+from seg_env.envs.vector import VibratoryBedVectorEnv
+from seg_env.resources import bundled, bundled_models
 
-CONFIG = Path(__file__).resolve().parent.parent / "configs" / "agents" / "ppo.yml"
+#: The zoo-style hyperparameters (package data: the repo's ``configs/agents/ppo.yml``).
+CONFIG = bundled("agents", "ppo.yml")
 ALGO_KEYS = ("policy", "n_envs", "n_timesteps", "env_kwargs", "policy_kwargs")
 
 
@@ -29,9 +32,10 @@ def linear_schedule(start: float):
     return value
 
 
-def load_hyperparams(env_id: str, path: str | Path = CONFIG) -> dict[str, Any]:
+def load_hyperparams(env_id: str, path: str | Path | Traversable = CONFIG) -> dict[str, Any]:
     """The zoo-style block for ``env_id``: ``default:`` updated by the env's own keys."""
-    data = yaml.safe_load(Path(path).read_text()) or {}
+    source = Path(path) if isinstance(path, str) else path
+    data = yaml.safe_load(source.read_text()) or {}
     if env_id not in data and "default" not in data:
         raise ValueError(f"{path}: got no block for {env_id!r} and no 'default' block")
     resolved = dict(data.get("default", {}))
@@ -110,7 +114,7 @@ def train(env_id: str, out: Path, timesteps: int | None = None, seed: int = 0,
 
 #: The shipped baselines: one folder per model (``model.zip``, ``config.yml``, ``record.yml``),
 #: written by ``make baselines``; ``seg-env evaluate NAME`` runs them with no training.
-MODELS = Path(__file__).resolve().parent / "models"
+MODELS = Path(str(bundled_models()))  # a real folder: the wheel is installed unzipped
 
 
 def shipped_models() -> dict[str, Path]:

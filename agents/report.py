@@ -25,14 +25,14 @@ from typing import Any
 
 import numpy as np
 import yaml
+from seg_env.agents import harness, ppo
+from seg_env.agents.cli import run_benchmark
+from seg_env.agents.ppo import MODELS
+from seg_env.agents.schedules import SCHEDULES, available_schedules
 
-from agents import harness, ppo
-from agents.cli import run_benchmark
-from agents.ppo import MODELS
-from agents.schedules import SCHEDULES, available_schedules
-from seg_env import ENV_IDS
 from seg_env.backend import Backend
-from seg_env.task import describe_reward, task_params
+from seg_env.envs.registry import ENV_IDS, task_of
+from seg_env.envs.task import describe_reward, task_params
 
 ROOT = Path(__file__).resolve().parent.parent
 DOC = ROOT / "docs" / "benchmarks.md"
@@ -58,13 +58,9 @@ def short(env_id: str) -> str:
     return env_id.split("/")[-1]
 
 
-def task_word(env_id: str) -> str:
-    return "mixing" if "Mixing" in env_id else "separation"
-
-
 def model_name(env_id: str, seed: int) -> str:
     """The shipped model's name, as `seg-env evaluate NAME` takes it."""
-    return f"ppo-{task_word(env_id)}-s{seed}"
+    return f"ppo-{task_of(env_id)}-s{seed}"
 
 
 def returns_of(episodes: list, policy: str) -> list[float]:
@@ -91,7 +87,7 @@ def train_all(env_id: str, timesteps: int | None) -> tuple[dict[int, dict], dict
 def ship_one(run: Path, name: str, env_id: str, max_cycles: int) -> str:
     """Copy a run's model into agents/models/<name>/ with its config and the returns it
     replays to on REPLAY_SEEDS (the replay test checks them)."""
-    from agents.cli import policy_task
+    from seg_env.agents.cli import policy_task
 
     folder = MODELS / name
     folder.mkdir(parents=True, exist_ok=True)
@@ -115,7 +111,7 @@ def ship(env_id: str, max_cycles: int) -> list[str]:
 
 def bank_size() -> int:
     """The native vector env's default number of settled start beds."""
-    from seg_env.vector import VibratoryBedVectorEnv
+    from seg_env.envs.vector import VibratoryBedVectorEnv
 
     return int(inspect.signature(VibratoryBedVectorEnv).parameters["bank_size"].default)
 
@@ -125,7 +121,7 @@ def start_beds(seeds: list[int], size: int | None = None) -> int:
     :func:`bank_size`) ``seeds``' resets pick."""
     from gymnasium.utils import seeding
 
-    from seg_env.beds import draw_start
+    from seg_env.envs.beds import draw_start
 
     size = bank_size() if size is None else size
     return len({draw_start(seeding.np_random(s)[0], size)[0] for s in seeds})
@@ -195,7 +191,7 @@ def section(env_id: str, seeds: list[int], max_cycles: int, on: Backend,
     lever = next((k for k, v in lever_names.items() if v == best_ppo["policy"]), None)
     if lever is not None:  # ship the winning lever's model too, so the row runs by name
         run = ROOT / "runs" / f"ppo_{name}_{lever}_s0"
-        shipped_best = ship_one(run, f"ppo-{task_word(env_id)}-{lever}-s0", env_id, max_cycles)
+        shipped_best = ship_one(run, f"ppo-{task_of(env_id)}-{lever}-s0", env_id, max_cycles)
     else:
         shipped_best = best_ppo["policy"].removeprefix("ppo:")
     posthoc = (f" The best PPO run is chosen on these evaluation seeds among the 3 training "
@@ -219,7 +215,7 @@ def section(env_id: str, seeds: list[int], max_cycles: int, on: Backend,
                 f"and the best PPO {best_ppo.get('gap', '—')}.")  # fmt: skip
     text = (
         f"## {env_id}\n\n"
-        f"Reward: {describe_reward(task_params(task_word(env_id)))} (`seg_env/task.py`).\n\n"
+        f"Reward: {describe_reward(task_params(task_of(env_id)))} (`seg_env/task.py`).\n\n"
         f"Evaluation: {len(seeds)} seeds {seeds[0]}..{seeds[-1]} (seed numbers disjoint from "
         "the training envs' (0..) and the sweep's tuning seeds (20000..); a reset takes its "
         f"start bed from the env's bank of {bank_size()} settled beds and its random stream "
@@ -286,7 +282,7 @@ def main() -> None:
     why = "" if any(beaten) else WHY + "\n".join(reasons) + "\n"
     header = (
         "# Benchmarks of excitation schedules\n\n"
-        "Written by `make baselines` (`python -m agents.report`); every number below comes "
+        "Written by `make baselines` (`python -m seg_env.agents.report`); every number below comes "
         f"from that command, which also copies the plots from `runs/benchmark/` into "
         f"`docs/images/` and the PPO models into `agents/models/`. The whole run took "
         f"**{minutes:.0f} minutes** on this 2-core machine. Schedules: "

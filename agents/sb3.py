@@ -7,12 +7,12 @@ from typing import Any
 import numpy as np
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv as VecEnvBase
 
-from seg_env.task import info_of
-from seg_env.vector import VibratoryBedVectorEnv
+from seg_env.envs.task import info_of
+from seg_env.envs.vector import VibratoryBedVectorEnv
 
 
 class SB3VecEnv(VecEnvBase):
-    """Stable-Baselines3 ``VecEnv`` over :class:`~seg_env.vector.VibratoryBedVectorEnv`.
+    """Stable-Baselines3 ``VecEnv`` over :class:`~seg_env.envs.vector.VibratoryBedVectorEnv`.
 
     SB3 resets an env in the step that ends its episode: the returned observation is the new
     episode's first, the last one is ``infos[i]["terminal_observation"]``, and

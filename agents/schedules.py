@@ -9,19 +9,21 @@ them into the env's action (continuous or discrete), so every schedule works in 
 
 from __future__ import annotations
 
+from importlib.resources.abc import Traversable
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import yaml
 
-CONFIG = Path(__file__).resolve().parent.parent / "configs" / "agents" / "schedules.yaml"
+from seg_env.resources import bundled, user_dir
+
+#: The schedules' parameters (package data: the repo's ``configs/agents/schedules.yaml``).
+CONFIG = bundled("agents", "schedules.yaml")
 
 
 class Schedule:
     """Base class: subclasses give ``lifts(cycle, obs)`` in rows per zone."""
-
-    name = "schedule"
 
     def __init__(self, n_zones: int, max_lift: int, action_mode: str = "continuous") -> None:
         self.n_zones = n_zones
@@ -63,8 +65,6 @@ class Schedule:
 
 
 class Uniform(Schedule):
-    name = "uniform"
-
     def __init__(self, *args: Any, lift: float = 3.0, **kw: Any) -> None:
         super().__init__(*args, **kw)
         self.lift = lift
@@ -76,8 +76,6 @@ class Uniform(Schedule):
 class Profile(Schedule):
     """A fixed parabolic profile from ``centre`` (middle) to ``wall`` (outer zones)."""
 
-    name = "profile"
-
     def __init__(self, *args: Any, centre: float = 4.0, wall: float = 1.0, **kw: Any) -> None:
         super().__init__(*args, **kw)
         self.profile = centre + (wall - centre) * self.zone_position**2
@@ -87,11 +85,11 @@ class Profile(Schedule):
 
 
 class CentrePeaked(Profile):
-    name = "centre_peaked"
+    """A profile peaked in the middle (its defaults in configs/agents/schedules.yaml)."""
 
 
 class Inverse(Profile):
-    name = "inverse"
+    """Lift the walls more than the middle (against the wall-friction profile)."""
 
     def __init__(self, *args: Any, centre: float = 0.0, wall: float = 5.0, **kw: Any) -> None:
         super().__init__(*args, centre=centre, wall=wall, **kw)
@@ -99,8 +97,6 @@ class Inverse(Profile):
 
 class Ramp(Schedule):
     """Uniform amplitude going linearly from ``start`` to ``end`` over ``cycles``, then held."""
-
-    name = "ramp"
 
     def __init__(self, *args: Any, start: float = 1.0, end: float = 5.0, cycles: int = 200,
                  **kw: Any) -> None:  # fmt: skip
@@ -114,8 +110,6 @@ class Ramp(Schedule):
 
 class Pulsed(Schedule):
     """``on_cycles`` cycles at ``lift``, then ``off_cycles`` cycles at ``rest``, repeated."""
-
-    name = "pulsed"
 
     def __init__(self, *args: Any, lift: float = 5.0, rest: float = 0.0, on_cycles: int = 3,
                  off_cycles: int = 7, **kw: Any) -> None:  # fmt: skip
@@ -132,8 +126,6 @@ class RandomLifts(Schedule):
     calls it with the episodes' seeds) each env draws from its own generator, seeded by
     ``(seed, episode seed)``, so an episode's lifts do not depend on which envs share its
     batch; otherwise one generator seeded by ``seed`` serves the whole batch."""
-
-    name = "random"
 
     def __init__(self, *args: Any, low: float = 0.0, high: float = 5.0, seed: int = 0,
                  **kw: Any) -> None:  # fmt: skip
@@ -155,8 +147,6 @@ class Feedback(Schedule):
     when the intruders are above the small particles (S > target) lift the walls harder and
     the centre less (the inverse profile, which turns the convection round); otherwise lift
     evenly at ``base``."""
-
-    name = "feedback"
 
     def __init__(self, *args: Any, gain: float = 8.0, base: float = 2.0, target: float = 0.0,
                  **kw: Any) -> None:  # fmt: skip
@@ -186,9 +176,9 @@ SCHEDULES: dict[str, tuple[type[Schedule], str]] = {
 }
 
 
-def schedule_params(path: Path = CONFIG) -> dict[str, dict]:
+def schedule_params(path: Path | Traversable = CONFIG) -> dict[str, dict]:
     """The parameters of every schedule, from ``configs/agents/schedules.yaml``."""
-    data = yaml.safe_load(Path(path).read_text()) or {}
+    data = yaml.safe_load(path.read_text()) or {}
     unknown = set(data) - set(SCHEDULES)
     if unknown:
         raise ValueError(f"{path}: got schedules {sorted(unknown)}, expected {list(SCHEDULES)}")
@@ -197,16 +187,32 @@ def schedule_params(path: Path = CONFIG) -> dict[str, dict]:
 
 #: Schedules found by ``seg-env sweep``: each entry names its ``family`` (a schedule above),
 #: its ``params`` and the ``env`` it was tuned for; ``seg-env evaluate`` and ``benchmark`` (and
-#: so ``make baselines``) take them by name.
-TUNED = CONFIG.parent / "tuned_schedules.yaml"
+#: so ``make baselines``) take them by name. The release ships some (:data:`BUNDLED_TUNED`);
+#: ``seg-env sweep`` writes to the user folder's file (:func:`user_tuned_file`), and readers
+#: merge the two, the user's entries winning.
+BUNDLED_TUNED = bundled("agents", "tuned_schedules.yaml")
+TUNED_NAME = "tuned_schedules.yaml"
 TUNED_KEYS = ("family", "params", "env", "sweep", "tuning_score", "rescore")
 
 
+def user_tuned_file() -> Path:
+    """The tuned-schedules file of the user folder (``$SEG_ENV_HOME``, see
+    :mod:`seg_env.resources`), where ``seg-env sweep`` writes."""
+    return user_dir() / TUNED_NAME
+
+
 def tuned_schedules(path: Path | None = None) -> dict[str, dict]:
-    """The entries of the tuned-schedules file (default :data:`TUNED`; none when it does not
-    exist)."""
-    path = Path(path or TUNED)
-    if not path.exists():
+    """The tuned schedules: those of ``path`` alone when given, else the bundled file's merged
+    with the user folder's (the user's entries win). A missing file has none."""
+    if path is None:
+        merged = _tuned_file(BUNDLED_TUNED)
+        merged.update(_tuned_file(user_tuned_file()))
+        return merged
+    return _tuned_file(Path(path))
+
+
+def _tuned_file(path: Path | Traversable) -> dict[str, dict]:
+    if not path.is_file():
         return {}
     data = yaml.safe_load(path.read_text()) or {}
     for name, entry in data.items():
@@ -231,7 +237,7 @@ def available_schedules(env_id: str | None = None) -> list[str]:
 def make_schedule(name: str, env: Any, **overrides: Any) -> Schedule:
     """The schedule ``name`` for ``env`` (a Gymnasium env or vector env; its unwrapped env
     gives ``n_zones``, ``max_lift`` and ``action_mode``), with its configured parameters: a
-    built-in one (``configs/agents/schedules.yaml``) or a tuned one (:data:`TUNED`)."""
+    built-in one (``configs/agents/schedules.yaml``) or a tuned one (:func:`tuned_schedules`)."""
     tuned = tuned_schedules() if name not in SCHEDULES else {}
     if name not in SCHEDULES and name not in tuned:
         raise ValueError(f"schedule: got {name!r}, expected one of {available_schedules()}")
@@ -243,6 +249,4 @@ def make_schedule(name: str, env: Any, **overrides: Any) -> Schedule:
     else:
         cls, key = SCHEDULES[name]
         params = {**schedule_params().get(key, {}), **overrides}
-    schedule = cls(base.n_zones, base.max_lift, base.action_mode, **params)
-    schedule.name = name
-    return schedule
+    return cls(base.n_zones, base.max_lift, base.action_mode, **params)

@@ -13,7 +13,8 @@ seeds (one native vector env per chunk of seeds).
 
 Outputs (in ``out``): ``trials.csv`` (every trial), ``summary.md``, ``score.png`` (the score
 over the parameters), and the best schedule as an entry of the tuned-schedules file
-(:data:`agents.schedules.TUNED`) that ``seg-env evaluate``, ``benchmark`` and ``make
+(the user folder's, :func:`seg_env.agents.schedules.user_tuned_file`) that ``seg-env
+evaluate``, ``benchmark`` and ``make
 baselines`` read.
 """
 
@@ -31,11 +32,11 @@ from typing import Any
 
 import numpy as np
 import yaml
+from seg_env.agents import harness
+from seg_env.agents.schedules import SCHEDULES, make_schedule, schedule_params, user_tuned_file
 
-from agents import harness
-from agents.schedules import SCHEDULES, TUNED, make_schedule, schedule_params
-from seg_env import ENV_IDS
 from seg_env.backend import LOCAL, MAX_RETRIES, Backend, chunks, connect, run_tasks
+from seg_env.envs.registry import ENV_IDS, task_of
 
 KEYS = ("name", "env", "schedule", "params", "start", "trials", "tuning_seeds",
         "rescore_seeds", "max_cycles", "sampler_seed")  # fmt: skip
@@ -158,8 +159,7 @@ def load_sweep(config: str | Path | dict) -> SweepConfig:
                       trials, tuning, rescore, max_cycles, sampler_seed, source,
                       integers)  # fmt: skip
     # the family must take these parameters, at the start and at every corner of the box
-    from agents.cli import task_of
-    from seg_env.env import VibratoryBedEnv
+    from seg_env.envs.env import VibratoryBedEnv
 
     probe = VibratoryBedEnv(task=task_of(env))
     corners = [dict(zip(params, c, strict=True)) for c in itertools.product(*params.values())]
@@ -187,8 +187,7 @@ def typed(cfg: SweepConfig, params: dict[str, float]) -> dict[str, float | int]:
 def schedule_task(env_id: str, family: str, params: dict[str, float], seeds: list[int],
                   max_cycles: int) -> list[float]:  # fmt: skip
     """The episode returns of ``family`` with ``params`` on one chunk of seeds."""
-    from agents.cli import task_of
-    from seg_env.vector import VibratoryBedVectorEnv
+    from seg_env.envs.vector import VibratoryBedVectorEnv
 
     task = task_of(env_id)
     probe = VibratoryBedVectorEnv(num_envs=1, task=task)
@@ -307,8 +306,9 @@ class SweepResult:
 def run_sweep(cfg: SweepConfig, out: Path, on: Backend = LOCAL,
               schedules_file: Path | None = None) -> tuple[SweepResult, list[Path]]:  # fmt: skip
     """Search, re-score the best and the start on the fresh seeds, write the outputs and the
-    best schedule's entry in ``schedules_file`` (default :data:`TUNED`)."""
-    schedules_file = Path(schedules_file or TUNED)
+    best schedule's entry in ``schedules_file`` (default the user folder's,
+    :func:`user_tuned_file`)."""
+    schedules_file = Path(schedules_file or user_tuned_file())
     trials = search_optuna(cfg) if on.kind == "local" else search_tune(cfg, on)
     best, best_score = max(trials, key=lambda t: t[1])
     rescore_best = harness.ci95(returns(cfg, best, cfg.rescore_seeds, on))

@@ -30,7 +30,7 @@ def engine_cycles_per_s(scenario, lifts, episode: int = 200, bed: int = 0) -> fl
     import time
 
     from seg_env import Simulation
-    from seg_env.beds import starting_state
+    from seg_env.envs.beds import starting_state
 
     start = starting_state(scenario, bed)
     sim = Simulation(scenario, seed=0)

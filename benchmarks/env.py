@@ -23,7 +23,7 @@ import numpy as np
 from benchmarks_common import engine_cycles_per_s, env_lifts, rss_mib
 
 import seg_env  # noqa: F401  (registers the envs)
-from seg_env.env import starting_state
+from seg_env.envs.env import starting_state
 
 ENV_ID = "seg_env/VibratoryMixing-v1"
 TARGET_STEPS_PER_S = 2000  # per core; the aim is 5000

@@ -11,9 +11,9 @@ import time
 
 import numba
 import numpy as np
+from seg_env.agents.mpc import MPC
 
-from agents.mpc import MPC
-from seg_env.vector import VibratoryBedVectorEnv
+from seg_env.envs.vector import VibratoryBedVectorEnv
 
 TARGET_MS = 100.0
 DECISIONS = 20

@@ -9,7 +9,7 @@ from __future__ import annotations
 import argparse
 import time
 
-from agents.ppo import load_hyperparams, make_vec, sb3_kwargs
+from seg_env.agents.ppo import load_hyperparams, make_vec, sb3_kwargs
 
 ENV_ID = "seg_env/VibratoryMixing-v1"
 TARGET = 1000  # timesteps/s on CPU

@@ -1,37 +1,24 @@
-"""seg_env: a cellular-automaton model of size segregation in a tapped granular bed."""
+"""seg_env: a cellular-automaton model of size segregation in a tapped granular bed, and
+Gymnasium envs for its control."""
 
 from seg_env.engine import CycleStats, Simulation
+from seg_env.envs.env import VibratoryBedEnv
+from seg_env.envs.registry import ENV_IDS, ENVS, register_envs
+from seg_env.envs.vector import VibratoryBedVectorEnv
 from seg_env.scenario import Scenario, available_scenarios, load_scenario
 
-__version__ = "0.1.0"
-
-ENV_IDS = ("seg_env/VibratoryMixing-v1", "seg_env/VibratorySeparation-v1")
-
-
-def register_envs() -> None:
-    """Register the two environments with Gymnasium (idempotent)."""
-    from gymnasium.envs.registration import register, registry
-
-    from seg_env.task import TASKS
-
-    for env_id, task in zip(ENV_IDS, ("mixing", "separation"), strict=True):
-        if env_id not in registry:
-            register(
-                id=env_id,
-                entry_point="seg_env.env:VibratoryBedEnv",
-                vector_entry_point="seg_env.vector:VibratoryBedVectorEnv",
-                max_episode_steps=TASKS[task].horizon,
-                kwargs={"task": task},
-            )
-
+__version__ = "0.2.0"
 
 register_envs()
 
 __all__ = [
+    "ENVS",
     "ENV_IDS",
     "CycleStats",
     "Scenario",
     "Simulation",
+    "VibratoryBedEnv",
+    "VibratoryBedVectorEnv",
     "__version__",
     "available_scenarios",
     "load_scenario",

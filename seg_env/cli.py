@@ -53,7 +53,7 @@ def _simulate(args: argparse.Namespace) -> int:
 
 
 def _reproduce(args: argparse.Namespace) -> int:
-    from seg_env import reproduce
+    from seg_env.lab import reproduce
 
     figures = list(reproduce.FIGURES) if args.figure == "all" else [args.figure]
     if args.seeds < 1 or args.max_cycles < 1:
@@ -70,7 +70,7 @@ def _reproduce(args: argparse.Namespace) -> int:
 
 
 def _crosscheck(args: argparse.Namespace) -> int:
-    from seg_env import crosscheck
+    from seg_env.lab import crosscheck
 
     figures = list(crosscheck.FIGURES) if args.figure == "all" else [args.figure]
     if args.seeds < 1 or args.max_cycles < 1 or args.jobs < 1:
@@ -81,7 +81,8 @@ def _crosscheck(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from seg_env.reproduce import FIGURES as REPRODUCE_FIGURES
+    from seg_env.lab.crosscheck import FIGURES as CROSSCHECK_FIGURES
+    from seg_env.lab.reproduce import FIGURES as REPRODUCE_FIGURES
 
     parser = argparse.ArgumentParser(
         prog="seg-env", description="Size segregation in a tapped granular bed (CA model)."
@@ -112,22 +113,21 @@ def build_parser() -> argparse.ArgumentParser:
                      help="seeds per scenario: the first N of the seed set (default 32: the "
                           "test seeds)")  # fmt: skip
     rep.add_argument("--seed-set", choices=["test", "calibration"], default="test",
-                     help="the figures' seeds (default test: seg_env.seeds)")  # fmt: skip
+                     help="the figures' seeds (default test: seg_env.lab.seeds)")  # fmt: skip
     rep.add_argument("--max-cycles", type=int, default=200, help="cycle cap (censoring)")
     rep.add_argument("--out", default="docs", help="folder of reproduction.md (default docs)")
     backend.add_options(rep)
     rep.set_defaults(run=_reproduce)
     cross = sub.add_parser("crosscheck", help="the CA beside a DEM reference (needs seg_env[dem])")
     cross.add_argument("figure", nargs="?", default="all",
-                       choices=["fig12", "fig14", "fig15", "fig16", "diffusion",
-                                "all"])  # fmt: skip
+                       choices=[*CROSSCHECK_FIGURES, "all"])  # fmt: skip
     cross.add_argument("--seeds", type=int, default=4, help="the first N test seeds")
     cross.add_argument("--max-cycles", type=int, default=200, help="cycle cap (censoring)")
     cross.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="processes")
     cross.add_argument("--out", default="docs", help="folder of crosscheck.md (default docs)")
     cross.set_defaults(run=_crosscheck)
     try:
-        from agents.cli import add_commands
+        from seg_env.agents.cli import add_commands
     except ImportError:  # the agents/ folder is not installed: the engine commands still work
         pass
     else:

@@ -1,4 +1,5 @@
-"""Scenarios: frozen dataclasses built from YAML files in ``configs/scenarios/``, validated.
+"""Scenarios: frozen dataclasses built from YAML files (the bundled ``configs/scenarios/`` and
+the user's ``SEG_ENV_SCENARIOS`` folders), validated.
 
 Every problem in a scenario is reported as a ``ValueError`` of the form
 ``"<source>: <field>: got <value>, expected <what>"``.
@@ -10,6 +11,7 @@ import dataclasses
 import os
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from importlib.resources.abc import Traversable
 from pathlib import Path
 from typing import Any
 
@@ -18,6 +20,7 @@ import yaml
 
 from seg_env.codes import BUILTIN_SPECIES
 from seg_env.lattice import disk_axial, disk_row_widths
+from seg_env.resources import scenario_files
 
 PROFILE_SHAPES = ("uniform", "wall_layer", "parabolic", "linear", "cosine")
 INITIAL_METHODS = ("pour", "layered", "explicit")
@@ -26,17 +29,10 @@ INITIAL_METHODS = ("pour", "layered", "explicit")
 FALL_MODES = ("rigid", "synchronous", "lowest_first", "synchronous_drop", "unzip")
 
 
-def scenario_dir() -> Path:
-    """Folder of the bundled scenario files (override with ``SEG_ENV_SCENARIOS``)."""
-    env = os.environ.get("SEG_ENV_SCENARIOS")
-    if env:
-        return Path(env)
-    return Path(__file__).resolve().parent.parent / "configs" / "scenarios"
-
-
 def available_scenarios() -> list[str]:
-    """Names of the bundled scenarios."""
-    return sorted(p.stem for p in scenario_dir().glob("*.yaml"))
+    """Names of the scenarios: the bundled ones and those of ``SEG_ENV_SCENARIOS``'s folders
+    (:func:`seg_env.resources.scenario_files`)."""
+    return list(scenario_files())
 
 
 @dataclass(frozen=True)
@@ -393,13 +389,14 @@ def load_scenario(spec: str | os.PathLike | Mapping[str, Any] | Scenario) -> Sce
     if isinstance(spec, Mapping):
         return scenario_from_dict(spec)
     text = str(spec)
-    path = Path(text)
-    if not (text.endswith((".yaml", ".yml")) or path.is_file()):
-        path = scenario_dir() / f"{text}.yaml"
-        if not path.is_file():
+    path: Path | Traversable = Path(text)
+    if not (text.endswith((".yaml", ".yml")) or Path(text).is_file()):
+        named = scenario_files()
+        if text not in named:
             raise ValueError(
-                f"scenario: got {text!r}, expected a YAML file or one of {available_scenarios()}"
+                f"scenario: got {text!r}, expected a YAML file or one of {list(named)}"
             )
+        path = named[text]
     if not path.is_file():
         raise ValueError(
             f"scenario: got {text!r}, expected an existing YAML file or one of "

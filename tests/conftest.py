@@ -4,11 +4,14 @@ from __future__ import annotations
 
 import copy
 import os
+import tempfile
 
 import pytest
 
 os.environ.setdefault("SDL_VIDEODRIVER", "dummy")  # pygame windows without a display
 os.environ.setdefault("SDL_AUDIODRIVER", "dummy")
+# the user folder (seg_env.resources.user_dir) of a test session is its own, never the user's
+os.environ["SEG_ENV_HOME"] = tempfile.mkdtemp(prefix="seg_env_home_")
 
 from helpers import SMALL_MIXED  # noqa: E402
 

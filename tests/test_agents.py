@@ -9,12 +9,12 @@ import gymnasium as gym
 import imageio.v3 as iio
 import numpy as np
 import pytest
+from seg_env.agents import harness
+from seg_env.agents.ppo import linear_schedule, load_hyperparams, sb3_kwargs
+from seg_env.agents.schedules import SCHEDULES, make_schedule
 
-from agents import harness
-from agents.ppo import linear_schedule, load_hyperparams, sb3_kwargs
-from agents.schedules import SCHEDULES, make_schedule
 from seg_env import ENV_IDS
-from seg_env.vector import VibratoryBedVectorEnv
+from seg_env.envs.vector import VibratoryBedVectorEnv
 
 
 @pytest.mark.parametrize("env_id", ENV_IDS)
@@ -147,8 +147,9 @@ def test_bad_policy_is_a_one_line_error(tmp_path):
 
 
 def test_the_random_schedule_draws_per_episode_whatever_the_batch():
-    from agents.harness import run_policy
-    from seg_env.vector import VibratoryBedVectorEnv
+    from seg_env.agents.harness import run_policy
+
+    from seg_env.envs.vector import VibratoryBedVectorEnv
 
     probe = VibratoryBedVectorEnv(num_envs=1, task="mixing")
     seeds = [10_000, 10_001, 10_002]

@@ -12,7 +12,9 @@ import pytest
 from helpers import kernel_lift
 
 from seg_env import Simulation, load_scenario
-from seg_env.controls import (
+from seg_env.engine.lift import even_lift
+from seg_env.engine.rng import seed_stream
+from seg_env.lab.controls import (
     CONTROL_AMPLITUDES,
     CONTROL_CYCLES,
     CONTROL_SEEDS,
@@ -20,9 +22,7 @@ from seg_env.controls import (
     pooled,
     within,
 )
-from seg_env.engine.lift import even_lift
-from seg_env.engine.rng import seed_stream
-from seg_env.seeds import CALIBRATION_SEEDS, TEST_SEEDS, first_test_seeds
+from seg_env.lab.seeds import CALIBRATION_SEEDS, TEST_SEEDS, first_test_seeds
 
 CYCLES = CONTROL_CYCLES
 # two-sided normal quantiles at 5 % shared by (Bonferroni) the 3 pooled left/right

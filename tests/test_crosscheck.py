@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from seg_env import Simulation
-from seg_env.crosscheck import diffusion_run, displacement_field
-from seg_env.metrics import lateral_spread
+from seg_env.lab.crosscheck import diffusion_run, displacement_field
+from seg_env.lab.measures import lateral_spread
 
 
 def test_displacement_field_of_a_known_move():
@@ -26,7 +26,7 @@ def test_displacement_field_of_a_known_move():
 
 
 def test_crosscheck_rejects_an_unknown_figure(tmp_path):
-    from seg_env.crosscheck import crosscheck
+    from seg_env.lab.crosscheck import crosscheck
 
     with pytest.raises(ValueError, match="figure"):
         crosscheck(["fig99"], 1, 2, tmp_path)

@@ -1,4 +1,4 @@
-"""The DEM reference (seg_env.dem): rest, containment, the rasterised snapshot, determinism,
+"""The DEM reference (seg_env.lab.dem): rest, containment, the rasterised snapshot, determinism,
 validation, and a measure shared with the CA. Small beds only: the file runs in seconds."""
 
 from __future__ import annotations
@@ -11,7 +11,9 @@ import pytest
 pytest.importorskip("pymunk")
 
 from seg_env import Simulation, load_scenario, metrics  # noqa: E402
-from seg_env.dem import (  # noqa: E402
+from seg_env.engine.state import empty_lattice, species_r2  # noqa: E402
+from seg_env.engine.templates import shape_tables  # noqa: E402
+from seg_env.lab.dem import (  # noqa: E402
     DemParams,
     DemSimulation,
     intruder_diameter,
@@ -20,8 +22,6 @@ from seg_env.dem import (  # noqa: E402
     mm_to_lattice,
     rasterise,
 )
-from seg_env.engine.state import empty_lattice, species_r2  # noqa: E402
-from seg_env.engine.templates import shape_tables  # noqa: E402
 
 BED = {
     "name": "dem_small",

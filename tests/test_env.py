@@ -13,9 +13,10 @@ from gymnasium.utils.env_checker import check_env
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 import seg_env
-from seg_env import ENV_IDS, task
+from seg_env import ENV_IDS
 from seg_env.engine import batch, cycle, pour
-from seg_env.env import INFO_KEYS
+from seg_env.envs import task
+from seg_env.envs.env import INFO_KEYS
 
 MIXING, SEPARATION = ENV_IDS
 

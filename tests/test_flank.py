@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from seg_env import metrics
-from seg_env.metrics import flank_angles, flank_angles_of_surface
+from seg_env.lab.measures import flank_angles, flank_angles_of_surface
 
 SIXTY = math.degrees(math.atan(2 * math.sqrt(3) / 2))  # 2 rows per column: 60.0
 ONE_PER_COLUMN = math.degrees(math.atan(math.sqrt(3) / 2))  # 1 row per column: 40.89

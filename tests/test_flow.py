@@ -7,7 +7,8 @@ import pytest
 
 from seg_env import Simulation, load_scenario, metrics
 from seg_env.engine.args import repose_angle, repose_window
-from seg_env.repose import (
+from seg_env.lab import measures
+from seg_env.lab.repose import (
     DEFAULT_ANGLE,
     HEAP_SHAPES,
     cone,
@@ -15,7 +16,7 @@ from seg_env.repose import (
     tapped_heap,
     with_angle,
 )
-from seg_env.seeds import first_test_seeds
+from seg_env.lab.seeds import first_test_seeds
 
 SEEDS = first_test_seeds(4)
 
@@ -91,7 +92,7 @@ def test_a_grain_on_a_steep_slope_rolls_down_it():
     stands = Simulation(with_angle(load_scenario(data), 60.0), seed=SEEDS[0]).snapshot()
     slumps = Simulation(load_scenario(data), seed=SEEDS[0]).snapshot()
     assert metrics.surface_height(stands).max() > metrics.surface_height(slumps).max()
-    left, right = metrics.flank_angles(slumps)
+    left, right = measures.flank_angles(slumps)
     assert right < DEFAULT_ANGLE + 3.0
 
 

@@ -1,5 +1,5 @@
 """Particles are never created, destroyed or overlapped, whatever the lift profile (on test
-seeds, seg_env.seeds)."""
+seeds, seg_env.lab.seeds)."""
 
 import copy
 

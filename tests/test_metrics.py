@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from seg_env import Simulation, metrics
+from seg_env.lab import measures
 
 
 def bed(species_rows: list[str]) -> dict:
@@ -111,7 +112,7 @@ def test_band_displacement_of_hand_made_moves():
     # the three grains of inner column 0 rise 3 rows: that band moves 3, the others nothing
     left = [ids[(1, 1)], ids[(2, 1)], ids[(3, 1)]]
     after = moved(snap, {p: (centre[p, 0] + 3, 1) for p in left})
-    assert metrics.band_displacement(snap, after, [(0, 1), (1, 3), (3, 4)]).tolist() == [
+    assert measures.band_displacement(snap, after, [(0, 1), (1, 3), (3, 4)]).tolist() == [
         3.0, 0.0, 0.0
     ]  # fmt: skip
     # band (1, 3): the intruder rises 1 row, the grains above it (grid (3, 2), (3, 3)) sink 2:
@@ -119,17 +120,17 @@ def test_band_displacement_of_hand_made_moves():
     moves = {intruder: (centre[intruder, 0] + 1, centre[intruder, 1])}
     moves |= {ids[(3, 2)]: (1, 2), ids[(3, 3)]: (1, 3)}
     after = moved(snap, moves)
-    assert metrics.band_displacement(snap, after, [(1, 3)])[0] == pytest.approx(0.0)
-    assert metrics.band_displacement(snap, after, [(1, 3)], by_mass=False)[0] == pytest.approx(-1)
-    assert np.isnan(metrics.band_displacement(snap, snap, [(4, 5)])[0])  # an empty band
+    assert measures.band_displacement(snap, after, [(1, 3)])[0] == pytest.approx(0.0)
+    assert measures.band_displacement(snap, after, [(1, 3)], by_mass=False)[0] == pytest.approx(-1)
+    assert np.isnan(measures.band_displacement(snap, snap, [(4, 5)])[0])  # an empty band
     with pytest.raises(ValueError, match="bands"):
-        metrics.band_displacement(snap, snap, [(2, 2)])
+        measures.band_displacement(snap, snap, [(2, 2)])
 
 
 def test_near_walls_counts_surface_intruders_up_to_one_width_from_a_wall():
     buried = Simulation("fig15_large", seed=1000).snapshot()  # layered: intruders on the floor
     assert not metrics.intruders_at_surface(buried).any()
-    assert metrics.near_walls(buried) == 0.0  # buried by a wall: not counted
+    assert measures.near_walls(buried) == 0.0  # buried by a wall: not counted
 
     def bed(positions):  # large disks (8 columns wide) resting on the floor, nothing on top
         return Simulation({"name": "walls", "cycles": 0, "initial": {"method": "explicit"},
@@ -140,6 +141,6 @@ def test_near_walls_counts_surface_intruders_up_to_one_width_from_a_wall():
 
     # touching the wall, and a second one touching it (8 columns of bed between it and the
     # wall): both near; a third in the middle is not
-    assert metrics.near_walls(bed([[4, 3], [4, 11], [4, 26]])) == pytest.approx(2 / 3)
+    assert measures.near_walls(bed([[4, 3], [4, 11], [4, 26]])) == pytest.approx(2 / 3)
     # the second one column further out: 9 columns between it and the wall
-    assert metrics.near_walls(bed([[4, 3], [4, 12], [4, 26]])) == pytest.approx(1 / 3)
+    assert measures.near_walls(bed([[4, 3], [4, 12], [4, 26]])) == pytest.approx(1 / 3)

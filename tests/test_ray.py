@@ -19,8 +19,9 @@ import pytest
 
 ray = pytest.importorskip("ray", reason="the ray extra (make install installs it)")
 
-from agents.cli import run_benchmark  # noqa: E402
-from agents.sweep import load_sweep, run_sweep  # noqa: E402
+from seg_env.agents.cli import run_benchmark  # noqa: E402
+from seg_env.agents.sweep import load_sweep, run_sweep  # noqa: E402
+
 from seg_env import backend  # noqa: E402
 from seg_env.backend import KILL_HOOK, Backend  # noqa: E402
 
@@ -101,7 +102,7 @@ def test_a_killed_worker_is_retried_and_nothing_is_lost_or_doubled(on_ray, tmp_p
 
 
 def test_ray_reproduce_equals_local(on_ray, tmp_path):
-    from seg_env.reproduce import reproduce
+    from seg_env.lab.reproduce import reproduce
 
     on, _, _ = on_ray
     reproduce(["fig14"], 12, 20, tmp_path / "local")  # two tasks per map: 8 seeds and 4

@@ -1,4 +1,4 @@
-"""Rebound and rest of a grain dropped on a crystal (``seg_env.rebound``): the measure, the
+"""Rebound and rest of a grain dropped on a crystal (``seg_env.lab.rebound``): the measure, the
 CA's drops against the collision rule's arithmetic, and the DEM's drops."""
 
 from __future__ import annotations
@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from seg_env import rebound
+from seg_env.lab import rebound
 
 pytest.importorskip("pymunk")
 

@@ -55,7 +55,7 @@ def scenario(width: int, small: int, friction: float, restitution: float) -> dic
         (1001, 16, 90, 0.0, 0.9),
         (1002, 22, 120, 0.5, 1.0),
         (1003, 18, 60, 0.1, 0.7),
-    ],  # test seeds (seg_env.seeds)
+    ],  # test seeds (seg_env.lab.seeds)
 )
 def test_kernels_match_the_reference_step_by_step(seed, width, small, friction, restitution):
     sim = Simulation(load_scenario(scenario(width, small, friction, restitution)), seed=seed)

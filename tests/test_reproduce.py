@@ -11,7 +11,7 @@ import sys
 import numpy as np
 
 from seg_env import Simulation, metrics
-from seg_env.reproduce import (
+from seg_env.lab.reproduce import (
     calibrated,
     fig12_heights,
     median_value,
@@ -20,7 +20,7 @@ from seg_env.reproduce import (
     t_all_times,
     two_groups,
 )
-from seg_env.seeds import first_test_seeds
+from seg_env.lab.seeds import first_test_seeds
 
 
 def test_piles_pack_in_the_papers_order():

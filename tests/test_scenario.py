@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from seg_env import available_scenarios, load_scenario
-from seg_env.scenario import Container, scenario_dir
+from seg_env.resources import scenario_files
+from seg_env.scenario import Container
 
 PAPER = [
     "fig12_no_friction",
@@ -56,9 +57,23 @@ def test_fig12_has_uniform_lift_4():
 
 
 def test_path_and_dict_load(small_mixed, tmp_path):
-    path = scenario_dir() / "fig15_large.yaml"
+    path = scenario_files()["fig15_large"]
     assert load_scenario(str(path)).name == "fig15_large"
     assert load_scenario(small_mixed).n_particles == 153
+
+
+def test_user_scenarios_add_to_the_bundled_ones_and_win_on_a_name(tmp_path, monkeypatch):
+    bundled = available_scenarios()
+    text = scenario_files()["fig14_medium"].read_text()
+    (tmp_path / "my_bed.yaml").write_text(text + "\ncycles: 7\n")
+    (tmp_path / "fig15_large.yaml").write_text(text + "\ncycles: 3\n")
+    monkeypatch.setenv("SEG_ENV_SCENARIOS", str(tmp_path))
+    assert available_scenarios() == sorted({*bundled, "my_bed"})
+    assert load_scenario("my_bed").cycles == 7 and load_scenario("my_bed").name == "fig14_medium"
+    assert load_scenario("fig15_large").cycles == 3  # the user's file wins
+    assert load_scenario("fig14_medium").name == "fig14_medium"  # the bundled ones stay
+    monkeypatch.delenv("SEG_ENV_SCENARIOS")
+    assert load_scenario("fig15_large").cycles != 3
 
 
 def test_custom_species_get_ids_from_4(small_mixed):

@@ -6,9 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import yaml
-
-from agents.cli import policy_task, resolve_policy
-from agents.ppo import shipped_models
+from seg_env.agents.cli import policy_task, resolve_policy
+from seg_env.agents.ppo import shipped_models
 
 RE_RECORD = ("re-record the shipped models with `make baselines` whenever the dynamics, the "
              "task or the observation change")  # fmt: skip

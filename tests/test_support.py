@@ -15,7 +15,7 @@ def settled_disk(species: str, disk: list[int], grains: list[list[int]]) -> np.n
     data = support_scenario(species, len(grains), initial={"method": "explicit"})
     data["particles"][0]["positions"] = grains
     data["particles"][1]["positions"] = [disk]
-    sim = Simulation(load_scenario(data), seed=1000)  # a test seed (seg_env.seeds)
+    sim = Simulation(load_scenario(data), seed=1000)  # a test seed (seg_env.lab.seeds)
     return sim.state.centre[-1] - 1
 
 

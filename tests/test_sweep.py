@@ -4,11 +4,11 @@ The Ray Tune sweep is in tests/test_ray.py."""
 from __future__ import annotations
 
 import pytest
+from seg_env.agents import schedules
+from seg_env.agents.schedules import available_schedules, make_schedule, tuned_schedules
+from seg_env.agents.sweep import load_sweep, run_sweep
 
-from agents import schedules
-from agents.schedules import available_schedules, make_schedule, tuned_schedules
-from agents.sweep import load_sweep, run_sweep
-from seg_env.env import VibratoryBedEnv
+from seg_env.envs.env import VibratoryBedEnv
 
 MIXING = "seg_env/VibratoryMixing-v1"
 
@@ -26,13 +26,14 @@ def config(**changes):
 
 
 def test_a_local_sweep_writes_its_files_and_an_entry_evaluate_can_run(tmp_path, monkeypatch):
-    tuned = tmp_path / "tuned.yaml"
-    result, written = run_sweep(load_sweep(config()), tmp_path / "out", schedules_file=tuned)
-    assert [p.name for p in written] == ["trials.csv", "summary.md", "score.png", "tuned.yaml"]
+    monkeypatch.setenv("SEG_ENV_HOME", str(tmp_path / "home"))  # the user folder
+    result, written = run_sweep(load_sweep(config()), tmp_path / "out")
+    tuned = tmp_path / "home" / "tuned_schedules.yaml"
+    assert written[-1] == tuned and tuned.is_file()
+    assert [p.name for p in written] == ["trials.csv", "summary.md", "score.png", tuned.name]
     assert result.trials[0] == ({"wall": 5.0, "centre": 0.0}, result.trials[0][1])
     assert result.best_tuning == max(s for _, s in result.trials)
     assert len((tmp_path / "out" / "trials.csv").read_text().splitlines()) == 1 + 4
-    monkeypatch.setattr(schedules, "TUNED", tuned)
     stored = result.best if result.rescore_best[0] >= result.rescore_start[0] else {
         "wall": 5.0, "centre": 0.0}  # fmt: skip
     assert tuned_schedules()["inverse_local"]["params"] == stored
@@ -40,6 +41,8 @@ def test_a_local_sweep_writes_its_files_and_an_entry_evaluate_can_run(tmp_path, 
     assert "inverse_local" not in available_schedules("seg_env/VibratorySeparation-v1")
     policy = make_schedule("inverse_local", VibratoryBedEnv(task="mixing"))
     assert policy.profile[0] == stored["wall"]
+    # the bundled entries are still there beside the user's
+    assert set(tuned_schedules(schedules.BUNDLED_TUNED)) <= set(tuned_schedules())
 
 
 @pytest.mark.parametrize(

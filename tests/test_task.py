@@ -1,5 +1,5 @@
-"""The task written once (seg_env.task, seg_env.beds): parameters, the fast measures against
-seg_env.metrics, the lift pipeline, the rewards' ranking, and the vector env's fork."""
+"""The task written once (seg_env.envs.task, seg_env.envs.beds): parameters, the fast measures
+against seg_env.metrics, the lift pipeline, the rewards' ranking, and the vector env's fork."""
 
 import subprocess
 import sys
@@ -9,14 +9,14 @@ import numpy as np
 import pytest
 
 from seg_env import ENV_IDS, metrics
-from seg_env.beds import BedBatch, starting_state
 from seg_env.engine.measures import measure_bed
 from seg_env.engine.rng import fork_streams
-from seg_env.env import VibratoryBedEnv
+from seg_env.envs.beds import BedBatch, starting_state
+from seg_env.envs.env import VibratoryBedEnv
+from seg_env.envs.task import MEAN_Z, N_UP, S_INDEX, TASKS, task_params
+from seg_env.envs.vector import VibratoryBedVectorEnv
+from seg_env.lab.seeds import first_test_seeds
 from seg_env.scenario import load_scenario
-from seg_env.seeds import first_test_seeds
-from seg_env.task import MEAN_Z, N_UP, S_INDEX, TASKS, task_params
-from seg_env.vector import VibratoryBedVectorEnv
 
 MIXING, SEPARATION = ENV_IDS
 
@@ -71,7 +71,7 @@ def test_the_layout_checks_the_container():
 
 
 def test_batched_measures_match_the_numpy_metrics():
-    """The env's numba measures (seg_env.engine.measures, seg_env.task.evaluate) against
+    """The env's numba measures (seg_env.engine.measures, seg_env.envs.task.evaluate) against
     seg_env.metrics, on beds tapped under random actions."""
     scenario = load_scenario("mixing_medium")
     beds = BedBatch(scenario, task_params("mixing"), 3, "features", "continuous")
@@ -324,7 +324,7 @@ def test_fork_rejects_bad_indices_and_foreign_states():
 
 def test_the_vector_env_does_not_import_stable_baselines3():
     code = (
-        "import sys, gymnasium as gym, seg_env, seg_env.vector; "
+        "import sys, gymnasium as gym, seg_env, seg_env.envs.vector; "
         "e = gym.make_vec('seg_env/VibratoryMixing-v1', num_envs=2, "
         "vectorization_mode='vector_entry_point'); e.reset(seed=0); "
         "print('stable_baselines3' in sys.modules)"

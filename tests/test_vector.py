@@ -7,11 +7,11 @@ import gymnasium as gym
 import numba
 import numpy as np
 import pytest
+from seg_env.agents.sb3 import SB3VecEnv
 from stable_baselines3.common.vec_env import DummyVecEnv, VecCheckNan, VecMonitor, VecNormalize
 
-from agents.sb3 import SB3VecEnv
 from seg_env import ENV_IDS
-from seg_env.vector import VibratoryBedVectorEnv
+from seg_env.envs.vector import VibratoryBedVectorEnv
 
 MIXING, SEPARATION = ENV_IDS
 
@@ -127,8 +127,8 @@ def test_short_ppo_run_on_the_adapter(tmp_path):
     code = f"""
 import numpy as np
 from stable_baselines3 import PPO
-from agents.sb3 import SB3VecEnv
-from seg_env.vector import VibratoryBedVectorEnv
+from seg_env.agents.sb3 import SB3VecEnv
+from seg_env.envs.vector import VibratoryBedVectorEnv
 vec = SB3VecEnv(VibratoryBedVectorEnv(num_envs=4, max_episode_steps=50))
 model = PPO("MlpPolicy", vec, n_steps=64, batch_size=64, n_epochs=1, seed=0, verbose=0,
             device="cpu")

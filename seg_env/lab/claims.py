@@ -1,6 +1,6 @@
 """The paper's observations as claims on unseen seeds (engine rules part 3, issue #15).
 
-Each claim is a function that runs its experiment on the test seeds (:mod:`seg_env.seeds`: no
+Each claim is a function that runs its experiment on the test seeds (:mod:`seg_env.lab.seeds`: no
 parameter was chosen on them) and returns what it measured and whether the claim holds. They
 are shared by ``seg-env reproduce claims`` (the Claims section of docs/reproduction.md) and
 ``tests/test_claims.py``, so a table and its test cannot disagree.
@@ -21,26 +21,31 @@ import numpy as np
 
 from seg_env import metrics
 from seg_env.backend import map_seeds
-from seg_env.controls import centre_and_wall
 from seg_env.engine import Simulation
-from seg_env.rebound import ROUND1_MAX_SPEED
-from seg_env.repose import with_shape
-from seg_env.reproduce import SENSITIVITY as COLLISION_SENSITIVITY
-from seg_env.reproduce import (
-    count_censored,
+from seg_env.lab import measures
+from seg_env.lab.controls import centre_and_wall
+from seg_env.lab.rebound import ROUND1_MAX_SPEED
+from seg_env.lab.repose import with_shape
+from seg_env.lab.runs import (
+    COLLISION_SENSITIVITY,
     fig12_final_heights,
     fig12_heights,
-    median_value,
     t_all_times,
 )
+from seg_env.lab.seeds import CALIBRATION_SEEDS, first_test_seeds
+from seg_env.lab.stats import (
+    censored_share,
+    logrank_p,
+    mean_se,
+    median_value,
+)
 from seg_env.scenario import FALL_MODES, Dynamics, Scenario, load_scenario
-from seg_env.seeds import CALIBRATION_SEEDS, first_test_seeds
 
 #: Seeds per set of runs: a log-rank comparison needs at least 32 (issue #15).
 CLAIM_SEEDS = 32
 CYCLES = 200
 #: Fig 13's three readings (less lift toward the walls, about h/3 there), at h = 3
-#: (:func:`seg_env.repose.with_shape`); the bundled default of fig14_medium, fig15_large and
+#: (:func:`seg_env.lab.repose.with_shape`); the bundled default of fig14_medium, fig15_large and
 #: mixing_medium is ``DEFAULT_SHAPE``.
 SHAPES = ("linear", "parabolic", "wall_layer")
 DEFAULT_SHAPE = "wall_layer"
@@ -56,33 +61,12 @@ AMPLITUDES = (1, 2, 3, 4, 5)
 STEADY_FROM_QUARTER = 4
 
 
-def logrank_p(first: list[int | None], second: list[int | None], cap: int) -> float:
-    """One-sided log-rank p-value that ``first`` segregates sooner than ``second``; ``None``
-    is a run censored at ``cap`` (scipy.stats.logrank; small p: sooner). nan when the test
-    has no information (its variance is 0, as when no run of either set segregated): such a
-    comparison never passes."""
-    from scipy.stats import CensoredData, logrank
-
-    def data(times: list[int | None]) -> CensoredData:
-        return CensoredData(uncensored=[t for t in times if t is not None],
-                            right=[cap] * sum(t is None for t in times))  # fmt: skip
-
-    if not first or not second:
-        raise ValueError("times: got an empty set of runs, expected at least one in each")
-    with np.errstate(invalid="ignore"):  # a variance of 0 gives nan, not a warning
-        return float(logrank(data(first), data(second), alternative="greater").pvalue)
-
-
-def censored_share(times: list[int | None]) -> float:
-    return count_censored(times) / len(times)
-
-
 @dataclass(frozen=True)
 class TappedRun:
     """One run of ``CYCLES`` cycles: T_all (None: censored), whether every intruder had been
     at the surface by the end, the centre's growth over the edges (rows), the mass-weighted
     vertical displacement of the middle third and of the wall bands (rows,
-    :func:`seg_env.controls.centre_and_wall`), the steady roll (centre minus walls from cycle
+    :func:`seg_env.lab.controls.centre_and_wall`), the steady roll (centre minus walls from cycle
     ``cycles // STEADY_FROM_QUARTER`` to the end), the share of intruders visible from above
     and near the walls at the end, and the first and last beds' particle centres."""
 
@@ -121,12 +105,12 @@ def tapped(scenario: Scenario, seed: int, cycles: int = CYCLES) -> TappedRun:
         seed=seed,
         t_all=t_all,
         every_one_up=bool(seen.all()),
-        growth=metrics.centre_over_edges(last) - metrics.centre_over_edges(first),
+        growth=measures.centre_over_edges(last) - measures.centre_over_edges(first),
         centre_up=centre,
         wall_up=wall,
         steady_roll=float(np.subtract(*centre_and_wall(mid, last))),
         visible=float(np.mean(metrics.intruders_at_surface(last))) if seen.size else math.nan,
-        near_walls=metrics.near_walls(last),
+        near_walls=measures.near_walls(last),
         first=first,
         last=last,
     )
@@ -134,14 +118,6 @@ def tapped(scenario: Scenario, seed: int, cycles: int = CYCLES) -> TappedRun:
 
 def runs_of(scenario: Scenario, seeds: range, cycles: int = CYCLES) -> list[TappedRun]:
     return map_seeds(partial(tapped, scenario, cycles=cycles), seeds)
-
-
-def mean_se(values: list[float] | np.ndarray) -> tuple[float, float]:
-    """Mean and standard error of the finite values."""
-    v = np.asarray([x for x in values if np.isfinite(x)], float)
-    if v.size < 2:
-        return (float(v.mean()) if v.size else math.nan), math.nan
-    return float(v.mean()), float(v.std(ddof=1) / math.sqrt(v.size))
 
 
 @dataclass(frozen=True)
@@ -481,12 +457,12 @@ def report(seeds: int, cycles: int, images: Path) -> str:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from seg_env.crosscheck import displacement_arrows
+    from seg_env.lab.crosscheck import displacement_arrows
 
     c = run_claims(seeds, cycles)
     s = c.seeds
     lines = ["## Claims on unseen seeds (engine rules part 3)", "",
-             f"`seg_env.claims`, test seeds {s.start}..{s.stop - 1} ({len(s)} per set of runs"
+             f"`seg_env.lab.claims`, test seeds {s.start}..{s.stop - 1} ({len(s)} per set of runs"
              + ("" if len(s) >= CLAIM_SEEDS else f"; fewer than the {CLAIM_SEEDS} the claims "
                 "ask for, so no verdict here stands") + "), "
              f"{cycles} cycles; `tests/test_claims.py` checks the same numbers. Sets of "
@@ -494,7 +470,7 @@ def report(seeds: int, cycles: int, images: Path) -> str:
              f"censored runs (p < {SIGNIFICANCE}); displacements against {NOISE_SE} standard "
              "errors over seeds.", "",
              "### 1. The lift profile's shape (fig14_medium, h = 3, about h/3 at the walls)", "",
-             "Centre growth: median over seeds of `metrics.centre_over_edges` at the end minus "
+             "Centre growth: median over seeds of `measures.centre_over_edges` at the end minus "
              "at cycle 0. Up beyond compaction: the middle third's mass-weighted rise minus "
              "that under a uniform lift of 3 on the same seeds; walls − centre: the 5 wall "
              "columns' displacement minus the middle third's, minus the same under the uniform "
@@ -526,7 +502,7 @@ def report(seeds: int, cycles: int, images: Path) -> str:
               f"{_t(median_value([r.t_all for r in c.fig15]), cycles)} and {_t(m, cycles)}.",
               "", "### 3. Where the intruders end", "",
               f"After {cycles} cycles: the share of intruders visible from above, and the share "
-              "at the surface near a wall (`metrics.near_walls`: at most one intruder's width "
+              "at the surface near a wall (`measures.near_walls`: at most one intruder's width "
               "of bed between it and the wall).", "",
               "| scenario | visible | at the surface near the walls | claim (≥ 90 %, most) |",
               "| --- | ---: | ---: | --- |"]  # fmt: skip

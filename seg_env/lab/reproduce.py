@@ -1,8 +1,8 @@
 """`seg-env reproduce`: the paper's Figs 11, 12, 14, 15 and 16 beside the model's results,
-the surface flow (:mod:`seg_env.repose`) and the uniform-lift control.
+the surface flow (:mod:`seg_env.lab.repose`) and the uniform-lift control.
 
 Every number in the written document comes from the runs made here, over fixed seed sets
-(:mod:`seg_env.seeds`): the figures and the control on the test seeds (by default; the first N
+(:mod:`seg_env.lab.seeds`): the figures and the control on the test seeds (by default; the first N
 of them), the calibration tables on the calibration seeds 0..N-1. Runs that never reach
 segregation are censored at the cycle cap and reported as such ("> cap" and a count), never
 dropped.
@@ -10,18 +10,16 @@ dropped.
 
 from __future__ import annotations
 
-import statistics
-from dataclasses import dataclass
 from functools import partial
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
-from seg_env import metrics, render, repose
+from seg_env import metrics
 from seg_env.backend import map_seeds
-from seg_env.codes import SPECIES_VOID
-from seg_env.controls import (
+from seg_env.engine import Simulation
+from seg_env.lab import measures, repose
+from seg_env.lab.controls import (
     CONTROL_AMPLITUDES,
     CONTROL_CYCLES,
     CONTROL_SCENARIOS,
@@ -30,137 +28,31 @@ from seg_env.controls import (
     control_summary,
     pooled,
 )
-from seg_env.engine import Simulation
-from seg_env.scenario import Dynamics, Scenario, load_scenario
-from seg_env.seeds import CALIBRATION_SEEDS, first_test_seeds
+from seg_env.lab.measures import two_groups
+from seg_env.lab.plots import finish_plot, save_frame
+from seg_env.lab.runs import (
+    CALIBRATED,
+    COLLISION_SENSITIVITY,
+    calibrated,
+    fig12_final_heights,
+    fig12_heights,
+    run_until,
+    t_all_times,
+)
+from seg_env.lab.seeds import CALIBRATION_SEEDS, first_test_seeds
+from seg_env.lab.stats import count_censored, describe_times, median_censored, median_value, sooner
 
 SEED_SETS = ("test", "calibration")
 
 FIGURES = ("fig11", "fig12", "fig14", "fig15", "fig16", "claims", "flow", "controls", "calibration")
-#: The default dynamics of the fall (docs/model.md): every run here uses them unless it says.
-CALIBRATED = {"fall": Dynamics.fall}
 #: The paper's uniform lift (Fig 12): an even amplitude, so a true translation on this lattice.
 UNIFORM_AMPLITUDE = 4
 
 
-#: The collision parameters varied about their defaults (the sensitivity tables of the
-#: Calibration section and of the Claims' item 7). Restitution halved is 0.25; doubled it is 1,
-#: no dissipation at all, and without the friction branch no bed settles (the pour's check
-#: refuses it), so 0.75 stands in. Friction's default, 0, has no half or double: round 1's 0.2
-#: and its half.
-SENSITIVITY = (("restitution", (0.25, 0.5, 0.75)), ("friction", (0.0, 0.1, 0.2)))
 #: The control run of the Calibration section: pile_small, h = 2, 100 cycles.
 ROLL_PROBE = ("pile_small", 2, 100)
 #: The mixed bed's control in the same table: fig14_medium, uniform h = 1, 100 cycles.
 MIXED_PROBE = (1, 100)
-
-
-def calibrated(name: str, **dynamics: float | str) -> Scenario:
-    """A bundled scenario with the calibrated dynamics (and any ``dynamics`` overrides)."""
-    return load_scenario(name).with_dynamics(**{**CALIBRATED, **dynamics})
-
-
-@dataclass
-class Run:
-    """One recorded run: T_first / T_all (None: not reached by the cap) and the last bed."""
-
-    seed: int
-    t_first: int | None
-    t_all: int | None
-    heap: (
-        float  # rows: growth of metrics.centre_over_edges from the initial bed to the last quarter
-    )
-    final: dict
-
-
-def run_until(scenario: Scenario, seed: int, cycles: int, stop_at_t_all: bool) -> Run:
-    """Run up to ``cycles`` cycles of the scenario's profile, timing T_first and T_all; the
-    heap is the growth of `metrics.centre_over_edges`, averaged over the last quarter of the
-    cycles run, from that of the initial bed (a poured bed is already about 2 rows higher in
-    the middle)."""
-    sim = Simulation(scenario, seed=seed)
-    heap0 = metrics.centre_over_edges(sim.snapshot())
-    t_first = t_all = None
-    heaps = []
-    for k in range(1, cycles + 1):
-        sim.run_cycle()
-        snap = sim.snapshot()
-        top = metrics.intruders_at_surface(snap)
-        if t_first is None and top.any():
-            t_first = k
-        if t_all is None and top.size and top.all():
-            t_all = k
-            if stop_at_t_all:
-                break
-        if k > cycles * 3 // 4:
-            heaps.append(metrics.centre_over_edges(snap))
-    heap = float(np.nanmean(heaps)) - heap0 if np.isfinite(heaps).any() else float("nan")
-    return Run(seed, t_first, t_all, heap, sim.snapshot())
-
-
-def t_all_times(scenario: Scenario, seeds: range, cycles: int) -> list[int | None]:
-    """T_all of each seed's run, stopped there (None: not reached by ``cycles``)."""
-    runs = map_seeds(partial(run_until, scenario, cycles=cycles, stop_at_t_all=True), seeds)
-    return [r.t_all for r in runs]
-
-
-def count_censored(times: list[int | None]) -> int:
-    """Runs that did not get there by the cap."""
-    return sum(t is None for t in times)
-
-
-def median_value(times: list[int | None]) -> float:
-    """The median with censored runs (None) counted as later than every reached one (inf)."""
-    return float(statistics.median(sorted(t if t is not None else np.inf for t in times)))
-
-
-def median_censored(times: list[int | None], cap: int) -> str:
-    """:func:`median_value` as text, "> cap" where it falls among the censored runs."""
-    m = median_value(times)
-    return f"> {cap}" if not np.isfinite(m) else f"{m:g}"
-
-
-def sooner(times: list[int | None], other: list[int | None], cap: int) -> bool:
-    """Are ``times`` sooner than ``other``, counting censored runs (None) as later than ``cap``?
-
-    True when, at every cycle up to the cap, at least as many runs of ``times`` as of ``other``
-    have got there, and more at some cycle: the empirical distribution of ``times`` is earlier,
-    which stays meaningful where medians are censored.
-    """
-    ahead = False
-    for t in range(1, cap + 1):
-        a = sum(x is not None and x <= t for x in times)
-        b = sum(x is not None and x <= t for x in other)
-        if a < b:
-            return False
-        ahead = ahead or a > b
-    return ahead
-
-
-def describe_times(times: list[int | None], cap: int) -> str:
-    censored = count_censored(times)
-    shown = ", ".join(f"> {cap}" if t is None else str(t) for t in times)
-    return f"median {median_censored(times, cap)} ({censored} of {len(times)} censored; {shown})"
-
-
-def save_frame(snapshot: dict, path: Path) -> str:
-    occupied = np.nonzero(np.asarray(snapshot["species"])[1:-1, 1:-1] > SPECIES_VOID)[0]
-    rows = min(snapshot["species"].shape[0], int(occupied.max()) + 7) if occupied.size else None
-    render.write_png(path, render.frame(snapshot, scale=4, rows=rows))
-    return path.name
-
-
-def finish_plot(fig: Any, ax: Any, xlabel: str, ylabel: str, title: str, path: Path) -> None:
-    """Label a one-axes figure, write it to ``path`` and close it."""
-    import matplotlib.pyplot as plt
-
-    ax.set_xlabel(xlabel)
-    ax.set_ylabel(ylabel)
-    ax.set_title(title, fontsize=9)
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
 
 
 def fig11(seeds: range, images: Path) -> str:
@@ -189,44 +81,6 @@ def fig11(seeds: range, images: Path) -> str:
     return "\n".join(lines)
 
 
-def two_groups(z: np.ndarray) -> bool:
-    """Fig 12's split, from intruder centre heights ``z`` as fractions of the bed height.
-
-    Two groups: a bottom group (at least 5 % of the intruders with centres in the lowest fifth
-    of the bed), most intruders (at least half) in the upper half, and a gap between them: the
-    band from 0.2 to 0.5 holds, per unit of height, under half the density of the bottom group.
-    A poured, unshaken bed (intruders spread evenly in height) fails it.
-    """
-    bottom = float(np.mean(z < 0.2))
-    gap = float(np.mean((z >= 0.2) & (z < 0.5)))
-    upper = float(np.mean(z >= 0.5))
-    return bottom >= 0.05 and upper >= 0.5 and gap / 0.3 < 0.5 * bottom / 0.2
-
-
-def fig12_heights(
-    seed: int, checkpoints: tuple[int, ...], **dynamics: float | str
-) -> tuple[dict[int, np.ndarray], dict]:
-    """Intruder centre heights / bed height of ``fig12_no_friction`` at each checkpoint, and
-    the bed at the last one."""
-    sim = Simulation(calibrated("fig12_no_friction", **dynamics), seed=seed)
-    heights = {}
-    for k in range(max(checkpoints) + 1):
-        if k in checkpoints:
-            snap = sim.snapshot()
-            heights[k] = metrics.centre_heights(snap)[metrics.intruder_ids(snap)] / (
-                metrics.bed_height(snap)
-            )
-        if k < max(checkpoints):
-            sim.run_cycle()
-    return heights, sim.snapshot()
-
-
-def fig12_final_heights(seeds: range, cycles: int, **dynamics: float | str) -> np.ndarray:
-    """:func:`fig12_heights` after ``cycles`` cycles, every seed's intruders in one array."""
-    runs = map_seeds(partial(fig12_heights, checkpoints=(cycles,), **dynamics), seeds)
-    return np.concatenate([heights[cycles] for heights, _ in runs])
-
-
 def fig12(seeds: range, cycles: int, images: Path) -> str:
     import matplotlib
 
@@ -243,8 +97,9 @@ def fig12(seeds: range, cycles: int, images: Path) -> str:
              f"Ours, over {len(seeds)} seeds ({runs[0][0].size * len(seeds)} intruders); heights "
              "are "
              "intruder centres over the mean bed height; \"two groups\" is "
-             "`seg_env.reproduce.two_groups` (at least 5 % in the lowest fifth, at least half in "
-             "the upper half, and the band 0.2-0.5 under half as dense as the bottom group):", "",
+             "`seg_env.lab.measures.two_groups` (at least 5 % in the lowest fifth, at least half "
+             "in the upper half, and the "
+             "band 0.2-0.5 under half as dense as the bottom group):", "",
              "| cycle | lowest fifth | 0.2-0.5 | upper half | two groups |",
              "| ---: | ---: | ---: | ---: | --- |"]  # fmt: skip
     fig, ax = plt.subplots(figsize=(6, 3.2))
@@ -301,8 +156,8 @@ def fig14_15(name: str, figure: str, seeds: range, cycles: int, images: Path) ->
             "shorter segregation time than Fig 14's; no number is given"
         )
         verdict = ""  # compared with Fig 14's at the end, where both were run
-    start = np.mean([metrics.near_walls(Simulation(scenario, seed=s).snapshot()) for s in seeds])
-    end = np.mean([metrics.near_walls(r.final) for r in runs])
+    start = np.mean([measures.near_walls(Simulation(scenario, seed=s).snapshot()) for s in seeds])
+    end = np.mean([measures.near_walls(r.final) for r in runs])
     text = "\n".join([
         f"## Fig {figure[3:]}: `{name}` with wall friction (h = {h} at the centre)", "",
         f"Paper: {paper}.", "",
@@ -313,7 +168,7 @@ def fig14_15(name: str, figure: str, seeds: range, cycles: int, images: Path) ->
         f"the last quarter of {cycles} cycles; mean over seeds): {heap:.1f} with wall "
         f"friction, {heap_flat} (a uniform lift of any h is a translation: see the "
         "control section).",
-        "- at the walls (`metrics.near_walls`: intruders at the surface with at most one "
+        "- at the walls (`measures.near_walls`: intruders at the surface with at most one "
         f"intruder's width of bed between them and a wall): {start:.0%} of the intruders at "
         f"the start, {end:.0%} after {cycles} cycles",
         "", f"![final bed, seed {seeds[0]}](images/{picture})", "",
@@ -356,7 +211,7 @@ def fig16(seeds: range, cycles: int, images: Path) -> str:
         faster = [sooner(raw[(name, h + 1)], raw[(name, h)], cycles) for h in range(1, 5)]
         steps = [f"{h}->{h + 1}: {'sooner' if f else 'not sooner'}"
                  for h, f in zip(range(1, 5), faster, strict=True)]  # fmt: skip
-        lines.append(f"- `{name}`, T_all at the next amplitude (`seg_env.reproduce.sooner`, "
+        lines.append(f"- `{name}`, T_all at the next amplitude (`seg_env.lab.reproduce.sooner`, "
                      f"censoring counted): {', '.join(steps)}.")  # fmt: skip
     ratio = [h for h in range(1, 6)
              if sooner(raw[("fig15_large", h)], raw[("fig14_medium", h)], cycles)]  # fmt: skip
@@ -424,7 +279,7 @@ def calibration(seeds: range, cycles: int) -> str:
               f"median T_all of `fig14_medium` and the control run {probe}.", "",
               "| parameter | value | fig14 T_all | control heap | control roll |",
               "| --- | ---: | --- | ---: | ---: |"]  # fmt: skip
-    for field_name, values in SENSITIVITY:
+    for field_name, values in COLLISION_SENSITIVITY:
         for value in values:
             sc = calibrated("fig14_medium", **{field_name: value})
             times = t_all_times(sc, seeds, cycles)
@@ -528,7 +383,7 @@ LIFT_ROWS = (
 
 
 def controls(cycles: int) -> str:
-    """The uniform-lift control on the test seeds (:mod:`seg_env.controls`)."""
+    """The uniform-lift control on the test seeds (:mod:`seg_env.lab.controls`)."""
     rows = [
         control_summary(name, h, first_test_seeds(CONTROL_SEEDS[name]), cycles)
         for name in CONTROL_SCENARIOS
@@ -563,7 +418,7 @@ def reproduce(
              + "`; every number below comes from that command. The runs "
              f"use the default dynamics `{CALIBRATED}` (docs/model.md), except the comparisons "
              f"of the Calibration section. Figures: {seed_set} seeds {chosen.start}.."
-             f"{chosen.stop - 1} of each scenario (`seg_env.seeds`: no parameter was chosen on "
+             f"{chosen.stop - 1} of each scenario (`seg_env.lab.seeds`: no parameter was chosen on "
              "the test seeds); calibration tables: calibration seeds "
              f"0..{seeds - 1}. Runs that never reach segregation are censored at {cycles} "
              f"cycles (\"> {cycles}\").", ""]  # fmt: skip
@@ -586,7 +441,7 @@ def reproduce(
     if "fig16" in figures:
         parts.append(fig16(chosen, cycles, images))
     if "claims" in figures:
-        from seg_env import claims  # it builds on this module's runs and measures
+        from seg_env.lab import claims
 
         parts.append(claims.report(seeds, cycles, images))
     if "flow" in figures:

@@ -9,7 +9,7 @@ import gymnasium as gym
 import numpy as np
 
 from seg_env import render
-from seg_env.beds import (
+from seg_env.envs.beds import (
     BedBatch,
     TaskAttributes,
     build_beds,
@@ -18,8 +18,8 @@ from seg_env.beds import (
     env_state,
     starting_state,
 )
+from seg_env.envs.task import INFO_KEYS, total_reward
 from seg_env.scenario import Scenario, load_scenario
-from seg_env.task import INFO_KEYS, total_reward
 
 __all__ = ["INFO_KEYS", "VibratoryBedEnv", "starting_state"]
 
@@ -41,8 +41,8 @@ class VibratoryBedEnv(TaskAttributes, gym.Env):
     - **VibratorySeparation-v1** (`task="separation"`): bring every intruder to the surface,
       soon, with little lift (`fig14_medium`: 4 medium intruders on the floor).
 
-    Each task's parameters are a frozen :class:`seg_env.task.TaskParams` with per-task
-    defaults (`seg_env.task.TASKS`); the keyword arguments below override them.
+    Each task's parameters are a frozen :class:`seg_env.envs.task.TaskParams` with per-task
+    defaults (`seg_env.envs.task.TASKS`); the keyword arguments below override them.
 
     ## Action Space
 
@@ -85,7 +85,7 @@ class VibratoryBedEnv(TaskAttributes, gym.Env):
 
     ## Rewards
 
-    Per step, the sum of the terms in `info["rewards"]` (`seg_env.task` says why):
+    Per step, the sum of the terms in `info["rewards"]` (`seg_env.envs.task` says why):
 
     - mixing: `segregation = -segregation_weight * |S|` and `energy = -energy_cost * E`;
     - separation: `time = -time_cost` per cycle until T_all, `energy = -energy_cost * E` and
@@ -147,7 +147,7 @@ class VibratoryBedEnv(TaskAttributes, gym.Env):
       so the default dynamics are unchanged bit for bit; a scenario naming it is refused).
     - v1, engine rules part 2: surface flow (a held grain or disk on a slope steeper than
       `dynamics.angle_of_repose`, 24 degrees, rolls down it; docs/model.md, Surface flow).
-    - v1: the task written once (`seg_env.task`, `TaskParams`); separation's reward is a cost
+    - v1: the task written once (`seg_env.envs.task`, `TaskParams`); separation's reward is a cost
       per cycle until T_all plus energy, with potential-based shaping (v0 paid for the mean
       intruder height, so a policy that never finished could outscore a fast one); the reward
       terms are `time`, `energy`, `progress`. The engine follows rules part 1 (even lifts,

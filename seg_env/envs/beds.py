@@ -1,10 +1,10 @@
 """`BedBatch`: N lattices of one scenario under one task, the state both envs are made of.
 
-The single env (:class:`seg_env.env.VibratoryBedEnv`) holds a batch of one, the native vector
-env (:class:`seg_env.vector.VibratoryBedVectorEnv`) a batch of N. The lattices' state and
+The single env (:class:`seg_env.envs.env.VibratoryBedEnv`) holds a batch of one, the native vector
+env (:class:`seg_env.envs.vector.VibratoryBedVectorEnv`) a batch of N. The lattices' state and
 scratch arrays are stacked on a leading axis; a step maps the actions to lifts, taps every
 lattice and measures it in one numba call each, and evaluates the task
-(:mod:`seg_env.task`) for the whole batch. Neither env reads the other's members.
+(:mod:`seg_env.envs.task`) for the whole batch. Neither env reads the other's members.
 """
 
 from __future__ import annotations
@@ -23,8 +23,7 @@ from seg_env.engine.measures import BedMeasures
 from seg_env.engine.rng import seed_stream
 from seg_env.engine.simulation import snapshot_of
 from seg_env.engine.state import STATE_FIELDS, checked_state, initial_lattice, particle_species
-from seg_env.scenario import Scenario, load_scenario
-from seg_env.task import (
+from seg_env.envs.task import (
     ACTION_MODES,
     OBS_MODES,
     POTENTIAL,
@@ -45,6 +44,7 @@ from seg_env.task import (
     terminated,
     zero_terms,
 )
+from seg_env.scenario import Scenario, load_scenario
 
 _BANK: OrderedDict[tuple, dict] = OrderedDict()  # (scenario, bed seed) -> settled start state
 _BANK_LIMIT = 256

@@ -1,17 +1,18 @@
 """A native batched VectorEnv: all lattices stepped in one parallel numba call.
 
 `gymnasium.make_vec(id, num_envs=N, vectorization_mode="vector_entry_point")` builds
-:class:`VibratoryBedVectorEnv`. Its N lattices are one :class:`seg_env.beds.BedBatch` (the
+:class:`VibratoryBedVectorEnv`. Its N lattices are one :class:`seg_env.envs.beds.BedBatch` (the
 single env is a batch of one), so a step maps the N actions to lifts, taps and measures every
-bed in one call each, and evaluates the task (:mod:`seg_env.task`) for the batch. With the
+bed in one call each, and evaluates the task (:mod:`seg_env.envs.task`) for the batch. With the
 same seeds it gives bit for bit what `SyncVectorEnv` of the same envs gives, episode ends
 included. Each env keeps its own `np_random`, seeded as a single env's `reset(seed=...)` seeds
-it. Nothing here imports stable-baselines3: its `VecEnv` adapter is `agents.sb3.SB3VecEnv`.
+it. Nothing here imports stable-baselines3: its `VecEnv` adapter is
+`seg_env.agents.sb3.SB3VecEnv`.
 
 Autoreset follows Gymnasium 1.x's default (`AutoresetMode.NEXT_STEP`): the step after an
 episode ends resets that env and returns its first observation, with reward 0 and
-`terminated = truncated = False`. Episodes are truncated after `max_episode_steps` (200) as
-the registered `TimeLimit` does.
+`terminated = truncated = False`. Episodes are truncated after `max_episode_steps` (by
+default the task's horizon, as the registered `TimeLimit` does; `None` for no limit).
 
 :meth:`VibratoryBedVectorEnv.fork` copies one saved state into any set of the lattices at
 once, keeping the random stream (an exact clone, for oracles) or deriving a fresh one.
@@ -28,7 +29,8 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from seg_env import render
-from seg_env.beds import (
+from seg_env.engine.rng import fork_streams
+from seg_env.envs.beds import (
     TaskAttributes,
     build_beds,
     check_env_state,
@@ -36,15 +38,14 @@ from seg_env.beds import (
     env_state,
     starting_state,
 )
-from seg_env.engine.rng import fork_streams
-from seg_env.task import info_of, total_reward
+from seg_env.envs.task import info_of, total_reward
 
 TASK_KWARGS = ("n_zones", "max_lift", "min_mean_lift", "energy_cost", "horizon", "n_bands",
                "time_cost", "segregation_weight", "progress_weight")  # fmt: skip
 
 
 class VibratoryBedVectorEnv(TaskAttributes, VectorEnv):
-    """N envs of :class:`~seg_env.env.VibratoryBedEnv`'s task stepped in one numba call.
+    """N envs of :class:`~seg_env.envs.env.VibratoryBedEnv`'s task stepped in one numba call.
 
     Takes the single env's keyword arguments (``render_mode`` "rgb_array" or "ansi").
     """
@@ -55,19 +56,24 @@ class VibratoryBedVectorEnv(TaskAttributes, VectorEnv):
         "render_fps": 10,
     }
 
-    def __init__(self, num_envs: int = 1, max_episode_steps: int | None = 200,
+    def __init__(self, num_envs: int = 1, max_episode_steps: int | str | None = "task",
                  scenario: Any = None, task: str = "mixing", obs: str = "features",
                  action: str = "continuous", render_mode: str | None = None,
                  bank_size: int = 16, **task_kwargs: Any) -> None:  # fmt: skip
         if isinstance(num_envs, bool) or not isinstance(num_envs, int) or num_envs < 1:
             raise ValueError(f"num_envs: got {num_envs!r}, expected a positive integer")
-        if max_episode_steps is not None and (
-            isinstance(max_episode_steps, bool)
-            or not isinstance(max_episode_steps, int)
-            or max_episode_steps < 1
+        if (
+            max_episode_steps != "task"
+            and max_episode_steps is not None
+            and (
+                isinstance(max_episode_steps, bool)
+                or not isinstance(max_episode_steps, int)
+                or max_episode_steps < 1
+            )
         ):
             raise ValueError(
-                f"max_episode_steps: got {max_episode_steps!r}, expected a positive integer or None"
+                f"max_episode_steps: got {max_episode_steps!r}, expected a positive integer, "
+                "None (no limit) or 'task' (the task's horizon)"
             )
         unknown = set(task_kwargs) - set(TASK_KWARGS)
         if unknown:
@@ -77,6 +83,8 @@ class VibratoryBedVectorEnv(TaskAttributes, VectorEnv):
                                self.metadata["render_modes"], bank_size,
                                **task_kwargs)  # fmt: skip
         self.num_envs = num_envs
+        if max_episode_steps == "task":
+            max_episode_steps = self.beds.params.horizon
         self.max_episode_steps = max_episode_steps
         self.render_mode = render_mode
         self.single_action_space = self.beds.action_space()

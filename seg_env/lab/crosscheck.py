@@ -1,4 +1,4 @@
-"""`seg-env crosscheck`: the CA and the DEM reference (`seg_env.dem`) side by side on the same
+"""`seg-env crosscheck`: the CA and the DEM reference (`seg_env.lab.dem`) side by side on the same
 scenarios and seeds, measured by the same functions of `seg_env.metrics` on their snapshots
 (the DEM's discs rasterised onto the scenario's lattice) -> docs/crosscheck.md.
 
@@ -23,10 +23,16 @@ from typing import Any
 import numpy as np
 
 from seg_env import metrics
-from seg_env.controls import centre_and_wall
-from seg_env.reproduce import median_censored, save_frame, sooner, two_groups
+from seg_env.lab import measures
+from seg_env.lab.controls import centre_and_wall
+from seg_env.lab.measures import two_groups
+from seg_env.lab.plots import save_frame
+from seg_env.lab.seeds import first_test_seeds
+from seg_env.lab.stats import (
+    median_censored,
+    sooner,
+)
 from seg_env.scenario import FALL_MODES, Scenario, load_scenario
-from seg_env.seeds import first_test_seeds
 
 FIGURES = ("fig12", "fig14", "fig15", "fig16", "diffusion", "rebound")
 MODELS = ("ca", "dem")
@@ -54,8 +60,8 @@ class RunResult:
 
     spec: RunSpec
     t_all: int | None
-    heap: float  # growth of metrics.centre_over_edges from cycle 0 to the last cycle
-    flanks: tuple[float, float]  # metrics.flank_angles of the last bed
+    heap: float  # growth of measures.centre_over_edges from cycle 0 to the last cycle
+    flanks: tuple[float, float]  # measures.flank_angles of the last bed
     z_intruders: np.ndarray  # intruder centre heights / bed height, last bed
     first: dict
     last: dict
@@ -77,7 +83,7 @@ def make_model(spec: RunSpec) -> Any:
         shape = scenario.container.profile.shape if spec.friction else "uniform"
         scenario = scenario.with_profile(shape=shape, amplitude=spec.h)
         return Simulation(scenario, seed=spec.seed)
-    from seg_env.dem import DemSimulation
+    from seg_env.lab.dem import DemSimulation
 
     return DemSimulation(scenario, seed=spec.seed, wall_friction=None if spec.friction else 0.0)
 
@@ -111,8 +117,8 @@ def run(spec: RunSpec) -> RunResult:
     return RunResult(
         spec=spec,
         t_all=t_all,
-        heap=metrics.centre_over_edges(last) - metrics.centre_over_edges(first),
-        flanks=metrics.flank_angles(last),
+        heap=measures.centre_over_edges(last) - measures.centre_over_edges(first),
+        flanks=measures.flank_angles(last),
         z_intruders=z,
         first=first,
         last=last,
@@ -139,8 +145,8 @@ def displacement_field(first: dict, last: dict, bins: tuple[int, int] = ARROW_BI
     ``(x, y, dx, dy)`` arrays of the bin centres and mean moves (NaN for an empty bin)."""
     c0 = np.asarray(first["particle_centre"]).astype(float)
     c1 = np.asarray(last["particle_centre"]).astype(float)
-    x0 = metrics.physical_x(first["particle_centre"])
-    x1 = metrics.physical_x(last["particle_centre"])
+    x0 = measures.physical_x(first["particle_centre"])
+    x1 = measures.physical_x(last["particle_centre"])
     width = first["species"].shape[1]
     height = max(float(c0[:, 0].max()) + 1.0, 1.0)
     bx = np.clip((x0 / width * bins[0]).astype(int), 0, bins[0] - 1)
@@ -287,14 +293,14 @@ def heap_section(results: dict, name: str, seeds: range, cycles: int, images: Pa
     h = int(load_scenario(name).container.profile.amplitude)
     lines = [f"## Heap, flanks and convection: `{name}` (h = {h})", "",
              f"After {cycles} cycles, means over {len(seeds)} seeds: the heap is the growth of "
-             "`metrics.centre_over_edges` since cycle 0 (rows; over the seeds where it is "
+             "`measures.centre_over_edges` since cycle 0 (rows; over the seeds where it is "
              "defined, not where intruders top a whole third), the flanks "
-             "`metrics.flank_angles` of the last bed (degrees; NaN where a flank has under two "
+             "`measures.flank_angles` of the last bed (degrees; NaN where a flank has under two "
              "points in its band), the roll the mass-weighted mean displacement of what started "
              "in the middle third minus that of the 5 columns by each wall "
-             "(`metrics.band_displacement`, rows; positive: up the middle, down the walls), "
+             "(`measures.band_displacement`, rows; positive: up the middle, down the walls), "
              "near walls the share of intruders at the surface near a wall (at most one "
-             "intruder's width of bed between it and the wall: `metrics.near_walls`).", "",
+             "intruder's width of bed between it and the wall: `measures.near_walls`).", "",
              "| model | wall friction | heap | roll | left flank | right flank | T_all "
              "| near walls |",
              "| --- | --- | ---: | ---: | ---: | ---: | --- | ---: |"]  # fmt: skip
@@ -305,7 +311,7 @@ def heap_section(results: dict, name: str, seeds: range, cycles: int, images: Pa
             rs = _pick(results, model=model, scenario=name, friction=friction, stop_at_t_all=False)
             heap = _nanmean([r.heap for r in rs])  # NaN: intruders top a whole third
             left, right = (_nanmean([r.flanks[i] for r in rs]) for i in (0, 1))
-            walls = float(np.mean([metrics.near_walls(r.last) for r in rs]))
+            walls = float(np.mean([measures.near_walls(r.last) for r in rs]))
             roll = float(np.mean([band_roll(r.first, r.last) for r in rs]))
             summary[model, friction] = heap
             rolls[model, friction] = roll
@@ -355,7 +361,7 @@ def heap_section(results: dict, name: str, seeds: range, cycles: int, images: Pa
 
 def band_roll(first: dict, last: dict) -> float:
     """Centre minus wall mass displacement between two snapshots of one run, rows
-    (:func:`seg_env.controls.centre_and_wall`)."""
+    (:func:`seg_env.lab.controls.centre_and_wall`)."""
     centre, wall = centre_and_wall(first, last)
     return centre - wall
 
@@ -368,7 +374,7 @@ def fig12_specs(seeds: range, cycles: int) -> list[RunSpec]:
 def fig12_section(results: dict, seeds: range, cycles: int) -> str:
     lines = ["## Fig 12's split, without wall friction (uniform h = 4)", "",
              f"Intruder centre heights over the bed height after {cycles} cycles, all seeds "
-             "together; two groups is `seg_env.reproduce.two_groups`.", "",
+             "together; two groups is `seg_env.lab.measures.two_groups`.", "",
              "| model | lowest fifth | 0.2-0.5 | upper half | two groups |",
              "| --- | ---: | ---: | ---: | --- |"]  # fmt: skip
     bottom, upper = {}, {}
@@ -410,7 +416,7 @@ def small_bed() -> Scenario:
 
 
 def diffusion_run(spec: tuple[str, int, int, int]) -> tuple[float, float]:
-    """:func:`seg_env.metrics.lateral_spread` of one (model, h, seed, taps) run of
+    """:func:`seg_env.measures.lateral_spread` of one (model, h, seed, taps) run of
     :func:`small_bed` under a uniform tap of h rows, x in cell widths from the left wall (the
     DEM's x in mm times `D_LATTICE`; the CA's `physical_x` less the half cell of the wall).
     ``model``: ``"dem"``, ``"ca"`` (the default fall) or ``"ca:<fall>"``."""
@@ -424,13 +430,13 @@ def diffusion_run(spec: tuple[str, int, int, int]) -> tuple[float, float]:
         sim = Simulation(bed.with_profile(shape="uniform", amplitude=h), seed=seed)
 
         def read() -> np.ndarray:
-            return metrics.physical_x(sim.snapshot()["particle_centre"]) - 0.5
+            return measures.physical_x(sim.snapshot()["particle_centre"]) - 0.5
 
         def tap() -> None:
             sim.run_cycle()
     else:
-        from seg_env.dem import DemSimulation
-        from seg_env.dem.params import D_LATTICE
+        from seg_env.lab.dem import DemSimulation
+        from seg_env.lab.dem.params import D_LATTICE
 
         dem = DemSimulation(bed, seed=seed, wall_friction=0.0)
 
@@ -447,7 +453,7 @@ def diffusion_run(spec: tuple[str, int, int, int]) -> tuple[float, float]:
     x = np.array(x)
     width = bed.container.width
     inner = (x[0] > WALL_MARGIN) & (x[0] < width - WALL_MARGIN)
-    return metrics.lateral_spread(x, inner, settle_tap(taps))
+    return measures.lateral_spread(x, inner, settle_tap(taps))
 
 
 def diffusion_section(seeds: range, cycles: int, jobs: int) -> str:
@@ -496,8 +502,8 @@ def diffusion_section(seeds: range, cycles: int, jobs: int) -> str:
 
 def timing_section(cycles: int = 10) -> str:
     """Wall time per cycle of each model on `fig14_medium` (h = 3), in this process, one run."""
-    from seg_env.dem import DemSimulation
     from seg_env.engine import Simulation
+    from seg_env.lab.dem import DemSimulation
 
     scenario = load_scenario("fig14_medium")
     ca = Simulation(scenario, seed=0)
@@ -543,8 +549,8 @@ def crosscheck(figures: list[str], seeds: int, cycles: int, out: Path, jobs: int
         "",
         f"Written by `seg-env crosscheck {which} --seeds {seeds} --max-cycles {cycles}`; "
         "every number below comes from that command. Test seeds "
-        f"{chosen.start}..{chosen.stop - 1} (`seg_env.seeds`), the same for both models; "
-        "the DEM (`seg_env.dem`, docs/dem.md) is pymunk's rigid discs at d = 1 mm, "
+        f"{chosen.start}..{chosen.stop - 1} (`seg_env.lab.seeds`), the same for both models; "
+        "the DEM (`seg_env.lab.dem`, docs/dem.md) is pymunk's rigid discs at d = 1 mm, "
         "g = 9.81 m/s², tapped by a lift of 0.825 h d; its snapshots are rasterised onto "
         "the scenario's lattice so that both are measured by the same functions. "
         f"{len(results)} runs in {jobs} processes, {time.perf_counter() - t0:.0f} s.",
@@ -560,7 +566,7 @@ def crosscheck(figures: list[str], seeds: int, cycles: int, out: Path, jobs: int
     if "diffusion" in figures:
         parts.append(diffusion_section(chosen, cycles, jobs))
     if "rebound" in figures:
-        from seg_env.rebound import REBOUND_SEEDS, rebound_section
+        from seg_env.lab.rebound import REBOUND_SEEDS, rebound_section
 
         parts.append(rebound_section(first_test_seeds(max(seeds, REBOUND_SEEDS))))
     parts.append(timing_section())

@@ -5,7 +5,7 @@ Needs the optional extra ``seg_env[dem]`` (pymunk). See docs/dem.md for the mode
 rasterisation of a bed onto the scenario's lattice.
 """
 
-from seg_env.dem.params import (
+from seg_env.lab.dem.params import (
     D_LATTICE,
     G_MM,
     ROW_MM,
@@ -15,8 +15,8 @@ from seg_env.dem.params import (
     intruder_diameter,
     lift_mm,
 )
-from seg_env.dem.raster import lattice_to_mm, mm_to_lattice, rasterise
-from seg_env.dem.sim import DemSimulation
+from seg_env.lab.dem.raster import lattice_to_mm, mm_to_lattice, rasterise
+from seg_env.lab.dem.sim import DemSimulation
 
 __all__ = [
     "D_LATTICE",

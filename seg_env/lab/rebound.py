@@ -166,8 +166,8 @@ def dem_drop(h: int, where: float, restitution: float | None = None,
     ``width`` cells wide, at ``where`` (0..1) of a disc spacing from the middle disc of the top
     row; its centre's height every step for ``seconds``. ``restitution``: the discs'
     (default: ``DemParams``')."""
-    from seg_env.dem import DemParams, DemSimulation
-    from seg_env.dem.params import D_LATTICE, ROW_MM, lift_mm
+    from seg_env.lab.dem import DemParams, DemSimulation
+    from seg_env.lab.dem.params import D_LATTICE, ROW_MM, lift_mm
 
     params = DemParams(
         size_spread=0.0, **({} if restitution is None else {"restitution": restitution})
@@ -221,7 +221,7 @@ def long_falls_markdown(seeds: range, points: int) -> str:
     """The long falls' table of the Rebound section: the first rebound of the DEM (its default
     restitution) and of the CA capped at round 1's ``max_speed`` and at the default, for
     ``LONG_DROP_HEIGHTS`` on a crystal ``LONG_CRYSTAL_WIDTH`` cells wide."""
-    from seg_env.dem import DemParams
+    from seg_env.lab.dem import DemParams
 
     cap = Dynamics.max_speed
     rows = [(h, dem_means(h, points, None, LONG_CRYSTAL_WIDTH, LONG_DEM_SECONDS)[0],
@@ -250,7 +250,7 @@ def rebound_section(seeds: range, points: int = 32) -> str:
     """The Rebound section of docs/crosscheck.md: the DEM's drops (its default restitution and
     ``GLASS_HIGH``) beside the CA's at its defaults, the misfit of the CA's collision
     parameters (``RESTITUTIONS`` x ``FRICTIONS``) against each, and the CA under each fall."""
-    from seg_env.dem import DemParams
+    from seg_env.lab.dem import DemParams
 
     glass = (DemParams.restitution, GLASS_HIGH)
     dem = {e: {h: dem_means(h, points, e) for h in DROP_HEIGHTS} for e in glass}
@@ -266,7 +266,7 @@ def rebound_section(seeds: range, points: int = 32) -> str:
     lines = ["## Rebound and rest of a dropped grain", "",
              f"One small grain falls h rows onto {CRYSTAL_ROWS} close-packed rows of small "
              f"grains that span the container ({CRYSTAL_WIDTH} cells) and comes to rest "
-             "(`seg_env.rebound`). *First*: its first bounce's height above where it comes to "
+             "(`seg_env.lab.rebound`). *First*: its first bounce's height above where it comes to "
              "rest, over the height it fell; *climbed*: the rises of all its bounces after the "
              "first impact, summed, over the same fall (how long it takes to come to rest). The "
              f"DEM: discs of restitution {glass[0]:g} (its default: glass, docs/dem.md) and "

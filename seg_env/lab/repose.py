@@ -1,7 +1,7 @@
 """Surface flow and the angle of repose, measured: the point-poured pile and the tapped heaps.
 
 Shared by the tests (``tests/test_flow.py``) and ``seg-env reproduce flow``. Every run is on
-the test seeds (:mod:`seg_env.seeds`); the rule's parameter ``dynamics.angle_of_repose`` was
+the test seeds (:mod:`seg_env.lab.seeds`); the rule's parameter ``dynamics.angle_of_repose`` was
 not chosen on them (its default, 24 degrees, is the middle of the range of dry glass beads,
 ``../shared/PHYSICS.md``).
 """
@@ -13,11 +13,12 @@ from pathlib import Path
 
 import numpy as np
 
-from seg_env import metrics, render
+from seg_env import render
 from seg_env.engine import Simulation
 from seg_env.engine.args import repose_angle, repose_window
+from seg_env.lab import measures
+from seg_env.lab.seeds import first_test_seeds
 from seg_env.scenario import Dynamics, Scenario, load_scenario
-from seg_env.seeds import first_test_seeds
 
 DEFAULT_ANGLE = Dynamics.angle_of_repose
 #: The sensitivity values: half and double the default.
@@ -49,13 +50,13 @@ def cone(angle: float, seed: int) -> dict:
 
 def cone_angle(snapshot: dict) -> float:
     """Mean of the two flank angles of a poured cone, degrees."""
-    return float(np.nanmean(metrics.flank_angles(snapshot)))
+    return float(np.nanmean(measures.flank_angles(snapshot)))
 
 
 @dataclass(frozen=True)
 class HeapRun:
     """One tapped bed: per cycle of ``HEAP_CYCLES``, the centre's growth over the edges since
-    cycle 0 (rows, :func:`metrics.centre_over_edges`) and the two flank angles fitted over
+    cycle 0 (rows, :func:`measures.centre_over_edges`) and the two flank angles fitted over
     the columns topped by small grains (degrees; NaN where a flank has too few points)."""
 
     scenario: str
@@ -71,14 +72,14 @@ def tapped_heap(name: str, shape: str, seed: int, angle: float = DEFAULT_ANGLE,
     """Tap ``name`` under ``shape`` from its start bed; the measures at ``cycles`` and the last
     snapshot."""
     sim = Simulation(with_shape(with_angle(load_scenario(name), angle), shape), seed=seed)
-    start = metrics.centre_over_edges(sim.snapshot())
+    start = measures.centre_over_edges(sim.snapshot())
     growth, flanks = [], []
     snap = sim.snapshot()
     for stop in cycles:
         sim.run(stop - sim.cycle)
         snap = sim.snapshot()
-        growth.append(metrics.centre_over_edges(snap) - start)
-        flanks.append(metrics.flank_angles(snap, small_topped=True))
+        growth.append(measures.centre_over_edges(snap) - start)
+        flanks.append(measures.flank_angles(snap, small_topped=True))
     return HeapRun(name, shape, angle, seed, tuple(growth), tuple(flanks)), snap
 
 
@@ -100,7 +101,7 @@ def report(seeds: int, images: Path) -> str:
              "### The point-poured pile", "",
              f"`{CONE}`: small grains released one per sub-step from a one-column source at "
              "the centre; the flanks are what the rule leaves. Angle: the mean of the two "
-             "flanks (`metrics.flank_angles`, fitted between 20 % and 80 % of the peak).", "",
+             "flanks (`measures.flank_angles`, fitted between 20 % and 80 % of the peak).", "",
              "| θ_r | the rule's window W, drop d | its steepest stable slope | poured cone "
              "(mean ± sd over seeds) | cone − θ_r |",
              "| ---: | --- | ---: | ---: | ---: |"]  # fmt: skip
@@ -145,7 +146,7 @@ def report(seeds: int, images: Path) -> str:
                              f"{steepest(runs, 0):.1f}° | {steepest(runs, 1):.1f}° |")  # fmt: skip
     lines += [
         "",
-        "After 200 cycles, seed " + str(chosen[0]) + ", θ_r = "
+        f"After {HEAP_CYCLES[-1]} cycles, seed " + str(chosen[0]) + ", θ_r = "
         f"{DEFAULT_ANGLE:g}° (" + ", ".join(pictures) + "):",
         "",
         " ".join(f"![{p}](images/{p})" for p in pictures),

@@ -29,9 +29,9 @@ from typing import Any
 import numpy as np
 
 from seg_env.codes import SPECIES_VOID, SPECIES_WALL, VOID, WALL
-from seg_env.dem.params import D_LATTICE
 from seg_env.engine.state import empty_lattice, species_r2
 from seg_env.engine.templates import shape_tables
+from seg_env.lab.dem.params import D_LATTICE
 from seg_env.scenario import Scenario
 
 ROW = math.sqrt(3.0) / 2.0

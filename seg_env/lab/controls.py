@@ -4,8 +4,8 @@ must not shape the bed (docs/model.md, Lift; ``seg-env reproduce controls``).
 Each run lifts every column by the same h for a number of cycles from the scenario's initial
 bed and measures, between the first and the last bed:
 
-- ``heap``: the growth of :func:`seg_env.metrics.centre_over_edges`, rows;
-- ``centre_dz`` / ``wall_dz``: :func:`seg_env.metrics.band_displacement` of the middle third
+- ``heap``: the growth of :func:`seg_env.measures.centre_over_edges`, rows;
+- ``centre_dz`` / ``wall_dz``: :func:`seg_env.measures.band_displacement` of the middle third
   of the columns and of the ``WALL_COLUMNS`` columns by each wall (their mean), rows: a
   convection roll raises the one and sinks the other;
 - ``drift``: the intruders' mean sideways displacement, columns (NaN without intruders);
@@ -27,13 +27,14 @@ import numpy as np
 from seg_env import metrics
 from seg_env.backend import map_seeds
 from seg_env.engine import Simulation
+from seg_env.lab import measures
 from seg_env.scenario import Scenario, load_scenario
 
 WALL_COLUMNS = 5  # the wall band of the tracers
 CONTROL_SCENARIOS = ("fig14_medium", "pile_small")
 CONTROL_AMPLITUDES = (1, 2, 3, 4, 5)
 CONTROL_CYCLES = 100
-#: test seeds per scenario (the first N of ``seg_env.seeds.TEST_SEEDS``; at least 16)
+#: test seeds per scenario (the first N of ``seg_env.lab.seeds.TEST_SEEDS``; at least 16)
 CONTROL_SEEDS = {"fig14_medium": 32, "pile_small": 16}
 
 
@@ -55,7 +56,7 @@ def centre_and_wall(before: dict, after: dict) -> tuple[float, float]:
     columns, and the mean of that of the ``WALL_COLUMNS`` columns by each wall."""
     width = before["species"].shape[1] - 2
     third = width // 3
-    centre, left, right = metrics.band_displacement(
+    centre, left, right = measures.band_displacement(
         before, after, [(third, width - third), (0, WALL_COLUMNS), (width - WALL_COLUMNS, width)]
     )
     return float(centre), float((left + right) / 2.0)
@@ -72,8 +73,8 @@ def control_run(scenario: Scenario | str, amplitude: int, seed: int, cycles: int
     third = width // 3
     centre, wall = centre_and_wall(before, after)
     intruders = metrics.intruder_ids(before)
-    x0 = metrics.physical_x(before["particle_centre"][intruders])
-    x1 = metrics.physical_x(after["particle_centre"][intruders])
+    x0 = measures.physical_x(before["particle_centre"][intruders])
+    x1 = measures.physical_x(after["particle_centre"][intruders])
     middle = (width + 1.5) / 2.0  # between the first inner cell (x = 1) and the last (W + 1/2)
     split = float(np.mean(x1 < middle) - np.mean(x1 > middle)) if intruders.size else math.nan
 
@@ -82,7 +83,7 @@ def control_run(scenario: Scenario | str, amplitude: int, seed: int, cycles: int
         return float(surface[:third].mean() - surface[-third:].mean())
 
     return ControlRun(
-        heap=metrics.centre_over_edges(after) - metrics.centre_over_edges(before),
+        heap=measures.centre_over_edges(after) - measures.centre_over_edges(before),
         centre_dz=centre,
         wall_dz=wall,
         drift=float(np.mean(x1 - x0)) if intruders.size else math.nan,

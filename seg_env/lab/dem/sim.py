@@ -15,10 +15,10 @@ try:
     import pymunk
     import pymunk.batch as batch
 except ImportError as err:  # pragma: no cover - the optional extra is missing
-    raise ImportError("seg_env.dem needs pymunk: pip install 'seg_env[dem]'") from err
+    raise ImportError("seg_env.lab.dem needs pymunk: pip install 'seg_env[dem]'") from err
 
 from seg_env.codes import SMALL
-from seg_env.dem.params import (
+from seg_env.lab.dem.params import (
     D_LATTICE,
     G_MM,
     MAX_PACKING,
@@ -30,7 +30,7 @@ from seg_env.dem.params import (
     intruder_diameter,
     lift_mm,
 )
-from seg_env.dem.raster import lattice_to_mm, rasterise
+from seg_env.lab.dem.raster import lattice_to_mm, rasterise
 from seg_env.scenario import Scenario, load_scenario
 
 WALL_THICKNESS = 2.0  # mm, radius of the container's segments (thick: nothing tunnels)
@@ -400,7 +400,7 @@ class DemSimulation:
 
     def snapshot(self) -> dict[str, Any]:
         """The bed rasterised onto the scenario's lattice, in the format and grid of
-        :meth:`seg_env.Simulation.snapshot` (:mod:`seg_env.dem.raster` gives the rule)."""
+        :meth:`seg_env.Simulation.snapshot` (:mod:`seg_env.lab.dem.raster` gives the rule)."""
         pos = self.positions()
         return rasterise(self.scenario, pos.x, pos.y, self._cycle)
 

@@ -1,9 +1,9 @@
 """The two tasks, written once: their parameters, and the action pipeline, observation, reward
 terms, info and episode end as functions of batched bed measures (leading lattice axis).
 
-The single env (:mod:`seg_env.env`) is a batch of one and the native vector env
-(:mod:`seg_env.vector`) a batch of N; both call these functions through
-:class:`seg_env.beds.BedBatch`, so a lattice gives the same numbers in either.
+The single env (:mod:`seg_env.envs.env`) is a batch of one and the native vector env
+(:mod:`seg_env.envs.vector`) a batch of N; both call these functions through
+:class:`seg_env.envs.beds.BedBatch`, so a lattice gives the same numbers in either.
 
 Rewards (per cycle; ``E`` is the cycle's mass-weighted mean lift over ``max_lift``, in [0, 1]):
 

@@ -1,0 +1,61 @@
+"""The registered env ids: one table of id -> task and pinned keyword arguments.
+
+Each id's behaviour is pinned by ``tests/test_versions.py``; a change to what an id does is a
+new version of it (``-v<N+1>``), registered here beside the old one, which keeps its kwargs.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+
+@dataclass(frozen=True)
+class EnvEntry:
+    """One registered id: its task (``seg_env.envs.task.TASKS``) and the keyword arguments its
+    registration pins (a newer version pins what changed; an older one keeps its values)."""
+
+    task: str
+    version: int
+    kwargs: dict[str, Any] = field(default_factory=dict)
+
+
+#: Every registered id, oldest first within a task.
+ENVS: dict[str, EnvEntry] = {
+    "seg_env/VibratoryMixing-v1": EnvEntry("mixing", 1),
+    "seg_env/VibratorySeparation-v1": EnvEntry("separation", 1),
+}
+ENV_IDS: tuple[str, ...] = tuple(ENVS)
+
+
+def task_of(env_id: str) -> str:
+    """The task of a registered id; a ``ValueError`` naming the ids otherwise."""
+    if env_id not in ENVS:
+        raise ValueError(f"env: got {env_id!r}, expected one of {list(ENV_IDS)}")
+    return ENVS[env_id].task
+
+
+def newest_ids() -> dict[str, str]:
+    """Task -> its newest registered id."""
+    newest: dict[str, str] = {}
+    for env_id, entry in ENVS.items():
+        if entry.task not in newest or entry.version >= ENVS[newest[entry.task]].version:
+            newest[entry.task] = env_id
+    return newest
+
+
+def register_envs() -> None:
+    """Register every id of :data:`ENVS` with Gymnasium (idempotent)."""
+    from gymnasium.envs.registration import register, registry
+
+    from seg_env.envs.task import TASKS
+
+    for env_id, entry in ENVS.items():
+        if env_id not in registry:
+            register(
+                id=env_id,
+                entry_point="seg_env.envs.env:VibratoryBedEnv",
+                vector_entry_point="seg_env.envs.vector:VibratoryBedVectorEnv",
+                max_episode_steps=TASKS[entry.task].horizon,
+                kwargs={"task": entry.task, **entry.kwargs},
+            )

@@ -8,12 +8,13 @@ from pathlib import Path
 from typing import Any
 
 import yaml
+
+from seg_env import backend, cache
 from seg_env.agents import harness
 from seg_env.agents.mpc import MPC, STREAMS, parse_spec
 from seg_env.agents.schedules import available_schedules, make_schedule
-
-from seg_env import backend
 from seg_env.backend import LOCAL, Backend, chunks, run_tasks, set_threads
+from seg_env.cliargs import add_command, add_long_run, add_seeds, parse_seed_list, positive
 from seg_env.envs.env import VibratoryBedEnv
 from seg_env.envs.registry import ENV_IDS, task_of
 
@@ -39,17 +40,21 @@ def resolve_policy(spec: str, env_id: str) -> tuple[Any, str, dict]:
     return load_model(path), f"ppo:{folder.name}", dict(env_kwargs)
 
 
-def parse_seeds(text: str | None, episodes: int) -> list[int]:
-    """``None`` -> the fixed evaluation set; ``"a-b"`` -> a..b; ``"1,5,9"`` -> those seeds."""
-    if text is None:
-        return harness.evaluation_seeds(episodes)
-    try:
-        if "-" in text:
-            lo, hi = (int(v) for v in text.split("-", 1))
-            return list(range(lo, hi + 1))
-        return [int(v) for v in text.split(",")]
-    except ValueError:
-        raise ValueError(f"--seeds: got {text!r}, expected 'a-b' or a comma list") from None
+def chosen_seeds(args: argparse.Namespace) -> list[int]:
+    """``--seed-list`` when given, else the first ``--seeds`` of the evaluation set."""
+    if args.seed_list is not None:
+        return parse_seed_list(args.seed_list)
+    return harness.evaluation_seeds(args.seeds)
+
+
+def policies_help() -> str:
+    """What a policy argument accepts: the schedules, the shipped models, mpc, a run."""
+    from seg_env.agents.ppo import shipped_models
+
+    return (f"a schedule ({', '.join(available_schedules())}); a shipped model "
+            f"({', '.join(shipped_models()) or 'none'}); mpc or mpc:STREAM:K:H (STREAM one "
+            f"of {', '.join(STREAMS)}; K candidates, H cycles of horizon; bare mpc takes "
+            "--mpc-*); or a trained model (a run folder or its model.zip)")  # fmt: skip
 
 
 def shipped_folder(spec: str) -> str | Path:
@@ -108,13 +113,13 @@ def run_benchmark(env_id: str, policies: list[str], seeds: list[int], max_cycles
 def cmd_benchmark(args: argparse.Namespace) -> int:
     policies = [p for spec in args.policies or available_schedules(args.env)
                 for p in mpc_specs(spec, args, both=True)]  # fmt: skip
-    seeds = harness.evaluation_seeds(args.seeds)
+    seeds = chosen_seeds(args)
     on = backend.from_args(args)
     if on.kind == "ray":
         backend.connect(on)  # a bad --address fails before any file is written
     out = Path(args.out or Path("runs") / "benchmark" / args.env.split("/")[-1])
-    rows, written = run_benchmark(args.env, policies, seeds, args.max_cycles, out,
-                                  on)  # fmt: skip
+    with cache.resumable(fresh=args.fresh):
+        rows, written = run_benchmark(args.env, policies, seeds, args.max_cycles, out, on)
     print(harness.markdown_table(rows))
     print(f"wrote {', '.join(str(p) for p in written)}")
     return 0
@@ -133,20 +138,25 @@ def mpc_specs(spec: str, args: argparse.Namespace, both: bool) -> list[str]:
 
 
 def add_mpc_options(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--mpc-k", type=int, default=32, help="mpc: candidates per decision")
-    parser.add_argument("--mpc-h", type=int, default=10, help="mpc: horizon, cycles")
+    parser.add_argument("--mpc-k", type=positive, default=32,
+                        help="mpc: candidate plans per decision")  # fmt: skip
+    parser.add_argument("--mpc-h", type=positive, default=10, help="mpc: horizon, in cycles")
     parser.add_argument("--mpc-stream", choices=STREAMS,
                         help="mpc: forks copy the random stream (clairvoyant: an oracle) or "
-                             "draw fresh ones (default: clairvoyant for evaluate, both for "
-                             "benchmark)")  # fmt: skip
+                             "draw fresh ones; unset: clairvoyant for evaluate, both for "
+                             "benchmark")  # fmt: skip
 
 
 def cmd_evaluate(args: argparse.Namespace) -> int:
-    seeds = parse_seeds(args.seeds, args.episodes)
+    if args.episodes is not None:
+        args.seeds = args.episodes
+    seeds = chosen_seeds(args)
     (spec,) = mpc_specs(args.policy, args, both=False)
-    policy, name, env_kwargs = resolve_policy(spec, args.env)
-    episodes = harness.run_policy(policy, name, {"task": task_of(args.env), **env_kwargs},
-                                  seeds, args.max_cycles)  # fmt: skip
+    check_policy(spec)
+    _, name, _ = resolve_policy(spec, args.env)
+    tasks = [(spec, args.env, chunk, args.max_cycles) for chunk in chunks(seeds)]
+    episodes = [e for part in run_tasks(policy_task, tasks, LOCAL, desc="evaluate")
+                for e in part]  # fmt: skip
     row = harness.summarise(episodes, args.max_cycles)
     print(harness.markdown_table([row]))
     out = Path(args.out or Path("runs") / "evaluate" / name.replace(":", "_"))
@@ -161,8 +171,6 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
 def cmd_train(args: argparse.Namespace) -> int:
     from seg_env.agents import ppo
 
-    if args.algo != "ppo":
-        raise ValueError(f"--algo: got {args.algo!r}, expected 'ppo'")
     task_of(args.env)
     name = f"ppo_{args.env.split('/')[-1]}_s{args.seed}"
     out = Path(args.out or Path("runs") / name)
@@ -182,50 +190,64 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     if on.kind == "ray":
         backend.connect(on)  # a bad --address fails before any file is written
     out = Path(args.out or Path("runs") / "sweeps" / cfg.name)
-    result, written = sweep.run_sweep(cfg, out, on, args.schedules_file)
+    result, written = sweep.run_sweep(cfg, out, on, args.schedules_file, fresh=args.fresh)
     print((out / "summary.md").read_text())
     print(f"wrote {', '.join(str(p) for p in written)}")
     return 0
 
 
 def add_commands(sub: argparse._SubParsersAction) -> None:
-    """Add train / evaluate / benchmark to the ``seg-env`` parser."""
+    """Add train / evaluate / benchmark / sweep to the ``seg-env`` parser."""
     env_help = f"env id, one of {list(ENV_IDS)}"
-    train = sub.add_parser("train", help="train a PPO baseline on the batched VectorEnv")
-    train.add_argument("--algo", default="ppo")
+    evaluation = (
+        f"the evaluation seed set ({harness.EVAL_SEED_BASE}, {harness.EVAL_SEED_BASE + 1}, ...)"
+    )
+    train = add_command(sub, "train", "train a PPO baseline on the batched VectorEnv")
+    train.add_argument("--algo", default="ppo", choices=["ppo"], help="the algorithm")
     train.add_argument("--env", default=ENV_IDS[0], help=env_help)
-    train.add_argument("--config", help="zoo-style hyperparameter file (configs/agents/ppo.yml)")
-    train.add_argument("--timesteps", type=int, help="total timesteps (default: the config's)")
-    train.add_argument("--seed", type=int, default=0)
-    train.add_argument("--out", help="output folder (default runs/ppo_<env>_s<seed>)")
+    train.add_argument("--config", help="zoo-style hyperparameter file (unset: the bundled "
+                       "configs/agents/ppo.yml)")  # fmt: skip
+    train.add_argument("--timesteps", type=positive, help="total timesteps (unset: the "
+                       "config's n_timesteps)")  # fmt: skip
+    train.add_argument("--seed", type=int, default=0, help="training seed")
+    train.add_argument("--out", help="output folder (unset: runs/ppo_<env>_s<seed>)")
     train.set_defaults(run=cmd_train)
-    evaluate = sub.add_parser("evaluate", help="episode statistics of a model or a schedule")
-    evaluate.add_argument("policy", help="a schedule name, mpc, or a trained model / run "
-                          "folder")  # fmt: skip
+    evaluate = add_command(sub, "evaluate", "episode statistics of one policy")
+    evaluate.add_argument("policy", help=policies_help())
     evaluate.add_argument("--env", default=ENV_IDS[0], help=env_help)
-    evaluate.add_argument("--episodes", type=int, default=8)
-    evaluate.add_argument("--seeds", help="seed set: 'a-b' or '1,2,3' (default: evaluation set)")
-    evaluate.add_argument("--max-cycles", type=int, default=200)
-    evaluate.add_argument("--out")
+    add_seeds(evaluate, 8, evaluation, seed_list=True)
+    evaluate.add_argument("--episodes", type=positive, metavar="N",
+                          help="an alias of --seeds, kept for older scripts")  # fmt: skip
+    evaluate.add_argument("--max-cycles", type=positive, default=200,
+                          help="cycles per episode (the tasks' horizon is 200)")  # fmt: skip
+    evaluate.add_argument("--out", help="output folder (unset: runs/evaluate/<policy>)")
     add_mpc_options(evaluate)
+    add_long_run(evaluate, resumable=False)
     evaluate.set_defaults(run=cmd_evaluate)
-    bench = sub.add_parser("benchmark", help="compare policies on the fixed evaluation seeds")
+    bench = add_command(sub, "benchmark", "compare policies on the evaluation seeds")
     bench.add_argument("--env", default=ENV_IDS[0], help=env_help)
-    bench.add_argument("--policies", nargs="*", help="schedules and/or models (default: all "
-                       "schedules)")  # fmt: skip
-    bench.add_argument("--seeds", type=int, default=32, help="size of the evaluation seed set")
-    bench.add_argument("--max-cycles", type=int, default=200)
-    bench.add_argument("--out")
+    bench.add_argument("--policies", nargs="*", metavar="POLICY",
+                       help="the policies to compare (unset: every schedule tuned or built in "
+                            "for --env). Each is " + policies_help())  # fmt: skip
+    add_seeds(bench, 32, evaluation, seed_list=True)
+    bench.add_argument("--max-cycles", type=positive, default=200,
+                       help="cycles per episode (the tasks' horizon is 200)")  # fmt: skip
+    bench.add_argument("--out", help="output folder (unset: runs/benchmark/<env>)")
     add_mpc_options(bench)
     backend.add_options(bench)
+    add_long_run(bench)
     bench.set_defaults(run=cmd_benchmark)
-    sweep = sub.add_parser("sweep", help="search a schedule family's parameters (Optuna or "
-                           "Ray Tune) for the best fixed schedule")  # fmt: skip
+    sweep = add_command(sub, "sweep", "search a schedule family's parameters (Optuna or Ray "
+                        "Tune) for the best fixed schedule")  # fmt: skip
     sweep.add_argument("config", help="a sweep file (configs/sweeps/*.yaml)")
-    sweep.add_argument("--out", help="output folder (default runs/sweeps/<name>)")
-    sweep.add_argument("--schedules-file", help="where the best schedule is written (default: "
+    sweep.add_argument("--out", help="output folder (unset: runs/sweeps/<name>)")
+    sweep.add_argument("--schedules-file", help="where the best schedule is written (unset: "
                        "tuned_schedules.yaml in the user folder, $SEG_ENV_HOME, which "
                        "evaluate, benchmark and make baselines read beside the bundled one; "
                        "configs/agents/tuned_schedules.yaml ships it with a release)")  # fmt: skip
     backend.add_options(sweep)
+    add_long_run(sweep, resumable=False)
+    sweep.add_argument("--fresh", action="store_true",
+                       help="start the search again instead of resuming the Optuna study "
+                            "stored in the output folder (local backend)")  # fmt: skip
     sweep.set_defaults(run=cmd_sweep)

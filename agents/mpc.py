@@ -71,7 +71,6 @@ class MPC:
     def bank(self, venv: Any) -> np.ndarray:
         """The schedules' steady profiles, as actions ``(b, n_zones)``."""
         from seg_env.agents.schedules import make_schedule, tuned_schedules
-
         from seg_env.envs.registry import ENVS
 
         base = venv.unwrapped

@@ -13,8 +13,8 @@ from pathlib import Path
 from typing import Any
 
 import yaml
-from seg_env.agents.sb3 import SB3VecEnv
 
+from seg_env.agents.sb3 import SB3VecEnv
 from seg_env.envs.vector import VibratoryBedVectorEnv
 from seg_env.resources import bundled, bundled_models
 

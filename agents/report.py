@@ -25,11 +25,12 @@ from typing import Any
 
 import numpy as np
 import yaml
+
+from seg_env import cache
 from seg_env.agents import harness, ppo
 from seg_env.agents.cli import run_benchmark
 from seg_env.agents.ppo import MODELS
 from seg_env.agents.schedules import SCHEDULES, available_schedules
-
 from seg_env.backend import Backend
 from seg_env.envs.registry import ENV_IDS, task_of
 from seg_env.envs.task import describe_reward, task_params
@@ -67,20 +68,40 @@ def returns_of(episodes: list, policy: str) -> list[float]:
     return [e.episode_return for e in episodes if e.policy == policy]
 
 
+def train_kept(env_id: str, out: Path, timesteps: int, seed: int,
+               overrides: dict | None = None) -> dict:  # fmt: skip
+    """:func:`ppo.train` into ``out``, kept in the cache of the enclosing
+    :func:`seg_env.cache.resumable`: a restarted ``make baselines`` writes a finished
+    training's files back instead of training again."""
+
+    def thunk() -> dict:
+        result = ppo.train(env_id, out, timesteps=timesteps, seed=seed, progress=False,
+                           overrides=overrides)  # fmt: skip
+        files = {p.name: p.read_bytes() for p in sorted(out.iterdir()) if p.is_file()}
+        return {"result": result, "files": files}
+
+    key = (env_id, str(out.relative_to(ROOT)), timesteps, seed, overrides)
+    kept = cache.cached_call(cache.current(), ppo.train, key, thunk)
+    out.mkdir(parents=True, exist_ok=True)
+    for name, data in kept["files"].items():
+        if not (out / name).is_file() or (out / name).read_bytes() != data:
+            (out / name).write_bytes(data)
+    return kept["result"]
+
+
 def train_all(env_id: str, timesteps: int | None) -> tuple[dict[int, dict], dict[str, dict]]:
     """The 3 training seeds and the levers; ``{seed: result}``, ``{lever: result}``."""
     base = int(timesteps or ppo.load_hyperparams(env_id).get("n_timesteps", 1e5))
     seeds = {}
     for seed in TRAINING_SEEDS:
         out = ROOT / "runs" / f"ppo_{short(env_id)}_s{seed}"
-        seeds[seed] = ppo.train(env_id, out, timesteps=base, seed=seed, progress=False)
+        seeds[seed] = train_kept(env_id, out, base, seed)
     levers = {}
     for lever, change in LEVERS.items():
         change = dict(change)
         steps = base * 3 if change.pop("n_timesteps", None) == "3x" else base
         out = ROOT / "runs" / f"ppo_{short(env_id)}_{lever}_s0"
-        levers[lever] = ppo.train(env_id, out, timesteps=steps, seed=0, progress=False,
-                                  overrides=change)  # fmt: skip
+        levers[lever] = train_kept(env_id, out, steps, 0, change)
     return seeds, levers
 
 
@@ -266,6 +287,9 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, default=32)
     parser.add_argument("--max-cycles", type=int, default=200)
     parser.add_argument("--threads", type=int, default=2, help="numba threads per task")
+    parser.add_argument("--fresh", action="store_true",
+                        help="train and evaluate everything again instead of taking finished "
+                             "runs from runs/cache")  # fmt: skip
     args = parser.parse_args()
     started = time.perf_counter()
     seeds = harness.evaluation_seeds(args.seeds)
@@ -274,7 +298,8 @@ def main() -> None:
         shutil.rmtree(MODELS)
     sections, beaten, reasons = [], [], []
     for env_id in ENV_IDS:
-        text, beats, why = section(env_id, seeds, args.max_cycles, on, args.timesteps)
+        with cache.resumable(fresh=args.fresh, folder=ROOT / "runs" / "cache"):
+            text, beats, why = section(env_id, seeds, args.max_cycles, on, args.timesteps)
         sections.append(text)
         beaten.append(beats)
         reasons.append(why)

@@ -32,9 +32,10 @@ from typing import Any
 
 import numpy as np
 import yaml
+
+from seg_env import progress
 from seg_env.agents import harness
 from seg_env.agents.schedules import SCHEDULES, make_schedule, schedule_params, user_tuned_file
-
 from seg_env.backend import LOCAL, MAX_RETRIES, Backend, chunks, connect, run_tasks
 from seg_env.envs.registry import ENV_IDS, task_of
 
@@ -213,14 +214,35 @@ def score(cfg: SweepConfig, params: dict[str, float]) -> float:
 # ---------------------------------------------------------------- the searches
 
 
-def search_optuna(cfg: SweepConfig) -> list[tuple[dict[str, float], float]]:
-    """Optuna's TPE in this process: ``(params, score)`` per trial, in trial order."""
+def search_optuna(cfg: SweepConfig, storage: Path | None = None,
+                  fresh: bool = False) -> list[tuple[dict[str, float], float]]:  # fmt: skip
+    """Optuna's TPE in this process: ``(params, score)`` per trial, in trial order.
+
+    With ``storage`` (a SQLite file) the study is Optuna's stored one: a restarted sweep loads
+    it and runs only the trials left (``fresh`` starts again). Each trial's sampler is seeded
+    with ``sampler_seed`` plus the number of trials done, so a resumed sweep proposes what an
+    uninterrupted one would have.
+    """
     import optuna
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
-    sampler = optuna.samplers.TPESampler(seed=cfg.sampler_seed)
-    study = optuna.create_study(direction="maximize", sampler=sampler)
-    study.enqueue_trial(cfg.start)
+    url = None
+    if storage is not None:
+        storage.parent.mkdir(parents=True, exist_ok=True)
+        if fresh:
+            storage.unlink(missing_ok=True)
+        url = f"sqlite:///{storage}"
+    study = optuna.create_study(direction="maximize", storage=url, study_name=cfg.name,
+                                load_if_exists=True)  # fmt: skip
+
+    def complete() -> list[Any]:
+        return [t for t in study.trials if t.state == optuna.trial.TrialState.COMPLETE]
+
+    if not complete():  # new, or stopped inside the starting point: start again
+        if study.trials:
+            optuna.delete_study(study_name=cfg.name, storage=url)
+            study = optuna.create_study(direction="maximize", storage=url, study_name=cfg.name)
+        study.enqueue_trial(cfg.start)
 
     def objective(trial: Any) -> float:
         params = {}
@@ -231,8 +253,14 @@ def search_optuna(cfg: SweepConfig) -> list[tuple[dict[str, float], float]]:
                 params[p] = trial.suggest_float(p, lo, hi)
         return score(cfg, params)
 
-    study.optimize(objective, n_trials=cfg.trials)
-    return [({p: float(t.params[p]) for p in cfg.params}, float(t.value)) for t in study.trials]
+    done = len(complete())
+    with progress.bar(cfg.trials, f"sweep {cfg.name}", unit="trial", initial=done) as bar:
+        while len(complete()) < cfg.trials:
+            study.sampler = optuna.samplers.TPESampler(seed=cfg.sampler_seed + len(complete()))
+            study.optimize(objective, n_trials=1)
+            bar.update()
+            bar.set_postfix(best=f"{max(t.value for t in complete()):.3f}")
+    return [({p: float(t.params[p]) for p in cfg.params}, float(t.value)) for t in complete()]
 
 
 def _tune_trial(config: dict[str, Any], cfg: SweepConfig, threads: int) -> None:
@@ -303,13 +331,16 @@ class SweepResult:
     rescore_start: tuple[float, float]
 
 
-def run_sweep(cfg: SweepConfig, out: Path, on: Backend = LOCAL,
-              schedules_file: Path | None = None) -> tuple[SweepResult, list[Path]]:  # fmt: skip
+def run_sweep(cfg: SweepConfig, out: Path, on: Backend = LOCAL, schedules_file: Path | None = None,
+              fresh: bool = False) -> tuple[SweepResult, list[Path]]:  # fmt: skip
     """Search, re-score the best and the start on the fresh seeds, write the outputs and the
     best schedule's entry in ``schedules_file`` (default the user folder's,
     :func:`user_tuned_file`)."""
     schedules_file = Path(schedules_file or user_tuned_file())
-    trials = search_optuna(cfg) if on.kind == "local" else search_tune(cfg, on)
+    if on.kind == "local":
+        trials = search_optuna(cfg, Path(out) / "study.db", fresh)
+    else:
+        trials = search_tune(cfg, on)
     best, best_score = max(trials, key=lambda t: t[1])
     rescore_best = harness.ci95(returns(cfg, best, cfg.rescore_seeds, on))
     rescore_start = harness.ci95(returns(cfg, cfg.start, cfg.rescore_seeds, on))

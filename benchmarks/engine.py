@@ -3,9 +3,9 @@
 Prints, measured in this one run on one core: cycles/s of `Simulation.run_cycle` on
 `fig14_medium` with its wall-friction profile, sub-steps per cycle, ns per particle-sub-step,
 the same figures for a bare numba kernel that only reads every cell and its six neighbours for
-the same number of sub-steps, and the ratio of the two; the cycles/s of round 1's default
-fall (the frozen copy `benchmarks/frozen/kernels_round1.py`, rigid, `fall_jitter` 0.01) on the
-same bed, and today's default against it; the same for the paper's synchronous update. Rounds
+the same number of sub-steps, and the ratio of the two; the cycles/s of the first release's
+fall (the frozen copy `benchmarks/frozen/kernels_first_release.py`, rigid, `fall_jitter` 0.01)
+on the same bed, and today's default against it; the same for the paper's synchronous update. Rounds
 are interleaved; medians. Then the cold start: a fresh process with an empty numba cache
 building `Simulation(...)` and running its first cycle.
 """
@@ -28,12 +28,12 @@ from seg_env import Simulation, load_scenario
 from seg_env.engine.state import Workspace
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "frozen"))
-import kernels_round1  # noqa: E402
+import kernels_first_release  # noqa: E402
 
 TARGET_CYCLES_PER_S = 3000  # per core; the aim is 5000
 TARGET_RATIO = 3.0  # engine time / bare-kernel time; the aim is 1.5
 TARGET_COLD_S = 30.0
-TARGET_VS_ROUND1 = 0.8  # today's default fall / round 1's, cycles/s
+TARGET_VS_FIRST_RELEASE = 0.8  # today's default fall / the first release's, cycles/s
 
 
 @njit(cache=True)
@@ -57,8 +57,8 @@ def bare_neighbour_reads(owner: np.ndarray, substeps: int) -> int:
     return total
 
 
-class Round1:
-    """Round 1's default fall (the frozen kernels: rigid, ``fall_jitter`` 0.01) stepping a copy
+class FirstReleaseFall:
+    """The first release's fall (the frozen kernels: rigid, ``fall_jitter`` 0.01) stepping a copy
     of a simulation's bed with the scenario's lift profile."""
 
     def __init__(self, sim: Simulation) -> None:
@@ -70,10 +70,10 @@ class Round1:
     def run(self, cycles: int) -> None:
         s, w, t, d = self.state, self.work, self.work.tables, self.dyn
         for _ in range(cycles):
-            kernels_round1.tap_cycle(
+            kernels_first_release.tap_cycle(
                 s.owner, w.stamp, s.counters, s.centre, s.kind, s.vdir, s.speed, s.rng, t.cells,
                 t.ncells, t.lead, t.nlead, t.trail, t.ntrail, t.extent, t.mass, d.restitution,
-                d.friction, d.max_speed, kernels_round1.FALL_RIGID, 0.01, d.quiet_substeps,
+                d.friction, d.max_speed, kernels_first_release.FALL_RIGID, 0.01, d.quiet_substeps,
                 d.max_substeps, self.lift, w.active, w.move, w.awake, w.order, w.flags,
             )  # fmt: skip
 
@@ -85,7 +85,7 @@ def measure(cycles: int, rounds: int, seed: int, fall: str | None = None) -> dic
             scenario, dynamics=dataclasses.replace(scenario.dynamics, fall=fall)
         )
     sim = Simulation(scenario, seed=seed)
-    old = Round1(sim)
+    old = FirstReleaseFall(sim)
     sim.run(20)  # warm-up: compiled kernels, an excited bed
     old.run(20)
     bare_neighbour_reads(sim.state.owner.copy(), 1)
@@ -113,8 +113,8 @@ def measure(cycles: int, rounds: int, seed: int, fall: str | None = None) -> dic
     return {
         "particles": n_particles,
         "cycles_per_s": cycles / sim_t,
-        "round1_cycles_per_s": cycles / statistics.median(old_times),
-        "vs_round1": statistics.median(vs_old),
+        "first_release_cycles_per_s": cycles / statistics.median(old_times),
+        "vs_first_release": statistics.median(vs_old),
         "substeps_per_cycle": n_sub / cycles,
         "ns_per_particle_substep": sim_t / (n_sub * n_particles) * 1e9,
         "bare_ns_per_particle_substep": bare_t / (n_sub * n_particles) * 1e9,
@@ -150,9 +150,10 @@ def main() -> None:
         ("bare 7-cell read ns per particle-sub-step", f"{m['bare_ns_per_particle_substep']:.1f}",
          ""),
         ("engine / bare kernel", f"{m['ratio']:.2f}x", f"<= {TARGET_RATIO}x"),
-        ("round 1's default fall (frozen copy): cycles/s", f"{m['round1_cycles_per_s']:.0f}", ""),
-        ("today's default / round 1's, cycles/s", f"{m['vs_round1']:.3f}x",
-         f">= {TARGET_VS_ROUND1}x"),
+        ("the first release's fall (frozen copy): cycles/s",
+         f"{m['first_release_cycles_per_s']:.0f}", ""),
+        ("today's default / the first release's, cycles/s", f"{m['vs_first_release']:.3f}x",
+         f">= {TARGET_VS_FIRST_RELEASE}x"),
     ]  # fmt: skip
     sync = measure(args.cycles, args.rounds, seed=0, fall="synchronous")
     rows += [

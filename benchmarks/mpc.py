@@ -11,8 +11,8 @@ import time
 
 import numba
 import numpy as np
-from seg_env.agents.mpc import MPC
 
+from seg_env.agents.mpc import MPC
 from seg_env.envs.vector import VibratoryBedVectorEnv
 
 TARGET_MS = 100.0

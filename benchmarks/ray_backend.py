@@ -22,9 +22,8 @@ import tempfile
 import time
 from pathlib import Path
 
-from seg_env.agents.cli import policy_task, run_benchmark
-
 from seg_env import backend
+from seg_env.agents.cli import policy_task, run_benchmark
 from seg_env.backend import Backend, chunks, run_tasks
 
 ENV_ID = "seg_env/VibratoryMixing-v1"

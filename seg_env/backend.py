@@ -23,6 +23,10 @@ from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any
 
+from seg_env import progress
+from seg_env.cache import CacheSpec, cached_call
+from seg_env.cache import current as current_cache
+
 BACKENDS = ("local", "ray")
 #: Seeds per task: a fixed cut, so that batched inference sees the same batches anywhere.
 TASK_SEEDS = 8
@@ -39,7 +43,8 @@ CONNECT_TIMEOUT = 10.0
 class Backend:
     """``kind``: ``local`` or ``ray``; ``address``: ``None`` (a new local Ray instance),
     ``"auto"`` or ``"host:port"`` of a running cluster; ``num_cpus``: the size of a new local
-    instance (default: the machine's cores); ``threads``: numba and torch threads per task."""
+    Ray instance (default: the machine's cores), or for ``local`` the worker processes (default
+    none: the tasks run in this process); ``threads``: numba and torch threads per task."""
 
     kind: str = "local"
     address: str | None = None
@@ -112,13 +117,19 @@ def kept_threads() -> Iterator[None]:
         _THREADS.clear()
 
 
-def call_task(fn: Callable[..., Any], args: tuple, threads: int, in_worker: bool) -> Any:
-    """One task: the thread counts, then ``fn(*args)``. In a Ray worker, the test-only
-    :data:`KILL_HOOK` may kill the process first."""
+def call_task(fn: Callable[..., Any], args: tuple, threads: int, in_worker: bool,
+              cache: CacheSpec | None = None) -> Any:  # fmt: skip
+    """One task: the thread counts, then ``fn(*args)``, or its result kept in ``cache``
+    (:mod:`seg_env.cache`). In a Ray worker, the test-only :data:`KILL_HOOK` may kill the
+    process first."""
     if in_worker:
         kill_hook()
-    set_threads(threads)
-    return fn(*args)
+
+    def thunk() -> Any:
+        set_threads(threads)
+        return fn(*args)
+
+    return cached_call(cache, fn, args, thunk)
 
 
 def kill_hook() -> None:
@@ -139,30 +150,51 @@ def run_tasks(fn: Callable[..., Any], tasks: Sequence[tuple], backend: Backend =
     """``[fn(*task) for task in tasks]`` on ``backend``, in task order, with a progress bar
     that counts finished tasks (shown on a terminal). ``fn`` must be importable by name (a
     module-level function) for Ray."""
-    from tqdm import tqdm
-
     tasks = list(tasks)
+    cache = current_cache()
+    if backend.kind == "local" and (backend.num_cpus or 1) > 1:
+        return _in_processes(fn, tasks, backend, cache, desc)
     if backend.kind == "local":
         out = []
-        with kept_threads(), tqdm(total=len(tasks), desc=desc, unit="task", disable=None,
-                                  leave=False) as bar:  # fmt: skip
+        with kept_threads(), progress.bar(len(tasks), desc) as bar:
             for task in tasks:
-                out.append(call_task(fn, task, backend.threads, False))
+                out.append(call_task(fn, task, backend.threads, False, cache))
                 bar.update()
         return out
     ray = connect(backend)
     remote = ray.remote(num_cpus=backend.threads, max_retries=MAX_RETRIES)(call_task)
-    refs = [remote.remote(fn, task, backend.threads, True) for task in tasks]
+    refs = [remote.remote(fn, task, backend.threads, True, cache) for task in tasks]
     index = {ref: i for i, ref in enumerate(refs)}
     results: list[Any] = [None] * len(refs)
     pending = list(refs)
-    with tqdm(total=len(refs), desc=desc, unit="task", disable=None, leave=False) as bar:
+    with progress.bar(len(refs), desc) as bar:
         while pending:
             done, pending = ray.wait(pending, num_returns=1)
             for ref in done:
                 results[index[ref]] = ray.get(ref)
                 bar.update()
     return results
+
+
+def _one_thread() -> None:
+    """A worker process's numba threads: one (set before numba starts its threads; only in
+    the workers, never in the process that calls the tasks)."""
+    os.environ.setdefault("NUMBA_NUM_THREADS", "1")
+
+
+def _in_processes(fn: Callable[..., Any], tasks: list[tuple], backend: Backend,
+                  cache: CacheSpec | None, desc: str) -> list[Any]:  # fmt: skip
+    """:func:`run_tasks` in ``backend.num_cpus`` local worker processes, in task order."""
+    from concurrent.futures import ProcessPoolExecutor
+
+    with ProcessPoolExecutor(max_workers=backend.num_cpus, initializer=_one_thread) as pool:
+        futures = [pool.submit(call_task, fn, t, backend.threads, False, cache) for t in tasks]
+        with progress.bar(len(futures), desc) as bar:
+            out = []
+            for future in futures:
+                out.append(future.result())
+                bar.update()
+    return out
 
 
 _CURRENT: list[Backend] = [LOCAL]
@@ -199,11 +231,11 @@ def seed_chunk(fn: Callable[[int], Any], seeds: list[int]) -> list[Any]:
 def add_options(parser: Any) -> None:
     """``--backend`` and ``--address`` on an ``argparse`` parser (benchmark, reproduce, sweep)."""
     parser.add_argument("--backend", choices=BACKENDS, default="local",
-                        help="where the tasks run (default local: this process)")  # fmt: skip
+                        help="where the tasks run: local (this machine) or ray")  # fmt: skip
     parser.add_argument(
         "--address",
         help="ray only: 'auto' (the cluster `ray start` made "
-        "here) or host:port; default: a new local instance, on 127.0.0.1",
+        "here) or host:port; unset: a new local instance, on 127.0.0.1",
     )
 
 

@@ -7,7 +7,8 @@ import os
 import sys
 from pathlib import Path
 
-from seg_env import __version__, backend
+from seg_env import __version__, backend, cache, progress
+from seg_env.cliargs import HelpFormatter, add_command, add_long_run, add_seeds, positive
 from seg_env.scenario import FrictionProfile, Scenario, available_scenarios, load_scenario
 
 DEFAULT_SCENARIO = "fig14_medium"
@@ -56,12 +57,10 @@ def _reproduce(args: argparse.Namespace) -> int:
     from seg_env.lab import reproduce
 
     figures = list(reproduce.FIGURES) if args.figure == "all" else [args.figure]
-    if args.seeds < 1 or args.max_cycles < 1:
-        raise ValueError("--seeds and --max-cycles: expected positive integers")
     on = backend.from_args(args)
     if on.kind == "ray":
         backend.connect(on)  # a bad --address fails before any file is written
-    with backend.use(on):
+    with backend.use(on), cache.resumable(fresh=args.fresh):
         path = reproduce.reproduce(
             figures, args.seeds, args.max_cycles, Path(args.out), seed_set=args.seed_set
         )
@@ -73,9 +72,13 @@ def _crosscheck(args: argparse.Namespace) -> int:
     from seg_env.lab import crosscheck
 
     figures = list(crosscheck.FIGURES) if args.figure == "all" else [args.figure]
-    if args.seeds < 1 or args.max_cycles < 1 or args.jobs < 1:
-        raise ValueError("--seeds, --max-cycles and --jobs: expected positive integers")
-    path = crosscheck.crosscheck(figures, args.seeds, args.max_cycles, Path(args.out), args.jobs)
+    on = backend.from_args(args)
+    if on.kind == "ray":
+        backend.connect(on)
+    else:
+        on = backend.Backend("local", num_cpus=args.jobs)
+    with cache.resumable(fresh=args.fresh):
+        path = crosscheck.crosscheck(figures, args.seeds, args.max_cycles, Path(args.out), on)
     print(f"wrote {path}")
     return 0
 
@@ -83,52 +86,73 @@ def _crosscheck(args: argparse.Namespace) -> int:
 def build_parser() -> argparse.ArgumentParser:
     from seg_env.lab.crosscheck import FIGURES as CROSSCHECK_FIGURES
     from seg_env.lab.reproduce import FIGURES as REPRODUCE_FIGURES
+    from seg_env.lab.reproduce import SEED_SETS
 
     parser = argparse.ArgumentParser(
-        prog="seg-env", description="Size segregation in a tapped granular bed (CA model)."
+        prog="seg-env",
+        description="Size segregation in a tapped granular bed (CA model), and its control.",
+        formatter_class=HelpFormatter,
     )
     parser.add_argument("--version", action="version", version=f"seg-env {__version__}")
-    sub = parser.add_subparsers(dest="command")
-    sub.add_parser("scenarios", help="list the bundled scenarios").set_defaults(run=_scenarios)
-    sim = sub.add_parser("simulate", help="run a scenario; write metrics and pictures")
-    sim.add_argument(
-        "scenario",
-        nargs="?",
-        default=DEFAULT_SCENARIO,
-        help=f"a bundled scenario name or a YAML file (default {DEFAULT_SCENARIO})",
-    )
-    sim.add_argument("--cycles", type=int, help="tapping cycles (default: the scenario's)")
-    sim.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
-    sim.add_argument("--h", type=int, help="centre lift amplitude h in rows")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    add_command(sub, "scenarios", "list the scenarios (bundled and SEG_ENV_SCENARIOS')"
+                ).set_defaults(run=_scenarios)  # fmt: skip
+    sim = add_command(sub, "simulate", "run a scenario; write metrics and pictures")
+    sim.add_argument("scenario", nargs="?", default=DEFAULT_SCENARIO,
+                     help="a scenario name (seg-env scenarios) or a YAML file")  # fmt: skip
+    sim.add_argument("--cycles", type=int, help="tapping cycles (unset: the scenario's)")
+    sim.add_argument("--seed", type=int, default=0, help="random seed of the run")
+    sim.add_argument("--h", type=int, help="centre lift amplitude h in rows (unset: the "
+                     "scenario's)")  # fmt: skip
     sim.add_argument(
         "--profile",
         choices=["wall", "uniform"],
-        help="wall-friction profile or uniform lift (default: the scenario's)",
+        help="wall-friction profile or uniform lift (unset: the scenario's)",
     )
-    sim.add_argument("--out", help="output folder (default runs/<scenario>)")
+    sim.add_argument("--out", help="output folder (unset: runs/<scenario>)")
+    add_long_run(sim, resumable=False)
     sim.set_defaults(run=_simulate)
-    rep = sub.add_parser("reproduce", help="the paper's figures beside the model's results")
-    rep.add_argument("figure", nargs="?", default="all", choices=[*REPRODUCE_FIGURES, "all"])
-    rep.add_argument("--seeds", type=int, default=32,
-                     help="seeds per scenario: the first N of the seed set (default 32: the "
-                          "test seeds)")  # fmt: skip
-    rep.add_argument("--seed-set", choices=["test", "calibration"], default="test",
-                     help="the figures' seeds (default test: seg_env.lab.seeds)")  # fmt: skip
-    rep.add_argument("--max-cycles", type=int, default=200, help="cycle cap (censoring)")
-    rep.add_argument("--out", default="docs", help="folder of reproduction.md (default docs)")
+    rep = add_command(sub, "reproduce", "the paper's figures beside the model's results "
+                      "(docs/reproduction.md)")  # fmt: skip
+    rep.add_argument("figure", nargs="?", default="all", choices=[*REPRODUCE_FIGURES, "all"],
+                     help="which section to run")  # fmt: skip
+    add_seeds(rep, 32, "the seed set per scenario (--seed-set)")
+    rep.add_argument("--seed-set", choices=SEED_SETS, default=SEED_SETS[0],
+                     help="the figures' seeds (seg_env.lab.seeds)")  # fmt: skip
+    rep.add_argument(
+        "--max-cycles",
+        type=positive,
+        default=200,
+        help="cycle cap: runs that have not segregated by then are censored",
+    )
+    rep.add_argument("--out", default="docs", help="folder of reproduction.md and images/")
     backend.add_options(rep)
+    add_long_run(rep)
     rep.set_defaults(run=_reproduce)
-    cross = sub.add_parser("crosscheck", help="the CA beside a DEM reference (needs seg_env[dem])")
-    cross.add_argument("figure", nargs="?", default="all",
-                       choices=[*CROSSCHECK_FIGURES, "all"])  # fmt: skip
-    cross.add_argument("--seeds", type=int, default=4, help="the first N test seeds")
-    cross.add_argument("--max-cycles", type=int, default=200, help="cycle cap (censoring)")
-    cross.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="processes")
-    cross.add_argument("--out", default="docs", help="folder of crosscheck.md (default docs)")
+    cross = add_command(sub, "crosscheck", "the CA beside a DEM reference (docs/crosscheck.md; "
+                        "needs seg_env[dem])")  # fmt: skip
+    cross.add_argument("figure", nargs="?", default="all", choices=[*CROSSCHECK_FIGURES, "all"],
+                       help="which section to run")  # fmt: skip
+    add_seeds(cross, 4, "the test seeds (seg_env.lab.seeds)")
+    cross.add_argument(
+        "--max-cycles",
+        type=positive,
+        default=200,
+        help="cycle cap: runs that have not segregated by then are censored",
+    )
+    cross.add_argument(
+        "--jobs",
+        type=positive,
+        default=os.cpu_count() or 1,
+        help="local worker processes (--backend local)",
+    )
+    cross.add_argument("--out", default="docs", help="folder of crosscheck.md and images/")
+    backend.add_options(cross)
+    add_long_run(cross)
     cross.set_defaults(run=_crosscheck)
     try:
         from seg_env.agents.cli import add_commands
-    except ImportError:  # the agents/ folder is not installed: the engine commands still work
+    except ImportError:  # the agents are not installed: the engine commands still work
         pass
     else:
         add_commands(sub)
@@ -142,6 +166,8 @@ def main(argv: list[str] | None = None) -> int:
     if not hasattr(args, "run"):
         parser.print_help()
         return 0
+    if getattr(args, "progress", False):
+        progress.force()
     try:
         return args.run(args)
     except ValueError as err:

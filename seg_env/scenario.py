@@ -156,10 +156,10 @@ class Dynamics:
 
     restitution: float = 0.5  # rebound speed / impact speed (times the mass factor)
     friction: float = 0.0  # probability that a collision brings the particle to rest (the DEM's
-    # rebound: docs/model.md, Knobs; round 1's 0.2 is a row of the sensitivity table)
+    # rebound: docs/model.md, Knobs; the first release's 0.2 is a row of the sensitivity table)
     max_speed: int = 3000  # rows of fall; a cap on the speed a fall gains: a drag-free fall
     # of about this many rows reaches a 1 mm glass bead's terminal speed in air (docs/model.md,
-    # Knobs), so no fall inside a container meets it (round 1: 8, a sensitivity-table row)
+    # Knobs), so no fall inside a container meets it (the capped fall: 8, a sensitivity row)
     fall: str = "rigid"  # calibrated (docs/model.md); "synchronous" is the paper's own update
     quiet_substeps: int = 3  # K: a cycle ends after K sub-steps in which nothing moved
     max_substeps: int = 2000  # cap on the sub-steps of one cycle

@@ -9,11 +9,11 @@ import gymnasium as gym
 import imageio.v3 as iio
 import numpy as np
 import pytest
+
+from seg_env import ENV_IDS
 from seg_env.agents import harness
 from seg_env.agents.ppo import linear_schedule, load_hyperparams, sb3_kwargs
 from seg_env.agents.schedules import SCHEDULES, make_schedule
-
-from seg_env import ENV_IDS
 from seg_env.envs.vector import VibratoryBedVectorEnv
 
 
@@ -148,7 +148,6 @@ def test_bad_policy_is_a_one_line_error(tmp_path):
 
 def test_the_random_schedule_draws_per_episode_whatever_the_batch():
     from seg_env.agents.harness import run_policy
-
     from seg_env.envs.vector import VibratoryBedVectorEnv
 
     probe = VibratoryBedVectorEnv(num_envs=1, task="mixing")

@@ -1,4 +1,4 @@
-"""The claims of engine rules part 3 (#15) on the 32 test seeds: `seg_env.lab.claims`, the same
+"""The paper's claims on the 32 test seeds: `seg_env.lab.claims`, the same
 numbers as the Claims section of docs/reproduction.md. One set of runs (about 30 s) serves
 every test. The claims the model does not meet yet are strict expected failures that carry
 the measured value, so that a change that brings one back shows."""
@@ -12,7 +12,7 @@ import pytest
 from seg_env.lab import claims
 from seg_env.scenario import FALL_MODES
 
-NOT_YET = "not met by the model yet (#15): "
+NOT_YET = "not met by the model yet: "
 
 
 @pytest.fixture(scope="module")

@@ -1,5 +1,5 @@
 """A uniform lift is a translation of the container: on the test seeds it builds no heap,
-drives no roll, moves the intruders no way on average and favours neither side (issue 11).
+drives no roll, moves the intruders no way on average and favours neither side.
 Also: every lift is rounded to an even one without bias, and a wall-friction profile keeps
 its smaller lift at the walls."""
 
@@ -53,7 +53,7 @@ def test_a_uniform_lift_builds_no_heap(summaries, name, h):
     assert s.mean.heap <= 1.0, f"the centre grew {s.mean.heap:.2f} rows over the edges"
 
 
-#: With the lift a translation (#15), the mixed bed's intruders rise more slowly, up the middle
+#: With the lift a translation, the mixed bed's intruders rise more slowly, up the middle
 #: where the layered start puts them, and the mass-weighted centre - wall displacement of 100
 #: cycles passes the 1-row bound: since the fall's speed is no longer capped (poured beds built
 #: by bouncing grains), at every h (1.23, 1.17, 1.32, 1.32 and 1.39 rows at h = 1..5 on the
@@ -106,8 +106,8 @@ def test_a_uniform_lift_moves_every_particle_by_the_same_vector(name, h):
 def test_left_and_right_agree(summaries, name, measure):
     """Left and right agree within the standard errors over the seeds, at a family-wise
     level of 5 %: pooled over h = 1..5 (each seed's mean over the five amplitudes) within
-    Z_POOLED standard errors, and within Z_EACH at each h. (Issue 11 asks for 2 standard
-    errors; compared that way, the 3 pooled and 15 per-h comparisons would fail a
+    Z_POOLED standard errors, and within Z_EACH at each h. (The first target was 2
+    standard errors; compared that way, the 3 pooled and 15 per-h comparisons would fail a
     mirror-symmetric model about one time in seven and one time in two; the first version of
     this test, 2 at each h, did fail on the test seeds.) The surface is compared as its growth
     over the run: over 256 calibration seeds of fig14_medium the pour leaves the left third

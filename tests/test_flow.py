@@ -65,8 +65,8 @@ def test_tapped_heaps_of_pile_small_grow_with_flanks_below_the_angle_of_repose(h
                    "at cycle 100 (median at 200: +2.1 wall layer, +2.7 linear)")  # fmt: skip
 @pytest.mark.parametrize("shape", HEAP_SHAPES)
 def test_tapped_heaps_of_fig14_medium_grow_with_flanks_below_the_angle_of_repose(heaps, shape):
-    """Issue 14 asks for the same of fig14_medium, on every seed at cycles 100 and 200. Since the
-    lift became a translation and the fall's speed uncapped (#15) its shallow bed heaps, a
+    """The same is asked of fig14_medium, on every seed at cycles 100 and 200. Since the
+    lift became a translation and the fall's speed uncapped its shallow bed heaps, a
     median +2.7 rows in 200 cycles under the linear taper and +2.1 under the wall layer (the
     claims' 32 test seeds), but not on every seed or by cycle 100 (docs/model.md, Surface
     flow; reproduction.md, Tapped heaps)."""

@@ -5,10 +5,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+
 from seg_env.agents import harness
 from seg_env.agents.mpc import MPC, parse_spec
 from seg_env.agents.schedules import make_schedule
-
 from seg_env.envs.vector import VibratoryBedVectorEnv
 
 
@@ -86,7 +86,6 @@ def test_a_bad_mpc_spec_names_it(spec):
 
 def test_benchmark_runs_both_mpc_modes_with_the_flags(tmp_path):
     from seg_env.agents.cli import mpc_specs, run_benchmark
-
     from seg_env.cli import build_parser
 
     args = build_parser().parse_args(["benchmark", "--policies", "mpc", "--mpc-k", "4",

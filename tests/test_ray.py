@@ -1,4 +1,4 @@
-"""The Ray backend (issue 17), on a local instance of 2 CPUs on the loopback address that this
+"""The Ray backend, on a local instance of 2 CPUs on the loopback address that this
 module starts and stops: the same files as the local backend bit for bit, a Ray Tune sweep,
 the retry of a task whose worker died, and the error for an unreachable address.
 
@@ -19,10 +19,9 @@ import pytest
 
 ray = pytest.importorskip("ray", reason="the ray extra (make install installs it)")
 
+from seg_env import backend  # noqa: E402
 from seg_env.agents.cli import run_benchmark  # noqa: E402
 from seg_env.agents.sweep import load_sweep, run_sweep  # noqa: E402
-
-from seg_env import backend  # noqa: E402
 from seg_env.backend import KILL_HOOK, Backend  # noqa: E402
 
 pytestmark = pytest.mark.ray

@@ -1,4 +1,4 @@
-"""Joining a running cluster (issue 17): `ray start --head` on the loopback address, then
+"""Joining a running cluster: `ray start --head` on the loopback address, then
 `seg-env benchmark --backend ray --address HOST:PORT` gives the local backend's files.
 Runs after tests/test_ray.py has stopped its own instance; `ray stop` ends the cluster."""
 

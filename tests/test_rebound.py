@@ -62,14 +62,15 @@ def test_the_rebound_section_lists_every_height_and_the_nearest_pair():
 
 
 def test_a_capped_fall_rebounds_short_and_the_default_cap_binds_in_no_container():
-    """Round 1's cap of 8 rows takes the speed of a longer fall (a first rebound of 8 x 0.5
-    rows whatever the fall, so 4/h); the default cap lies beyond the tallest fall of every shipped
-    container (its inner height and headroom), so there it is no cap."""
+    """The capped fall (8 rows, the first release's cap) takes the speed of a longer fall (a
+    first rebound of 8 x 0.5 rows whatever the fall, so 4/h); the default cap lies beyond the
+    tallest fall of every shipped container (its inner height and headroom), so there it is no
+    cap."""
     from seg_env.scenario import Dynamics, available_scenarios, load_scenario
 
     for h in (16, 24):
         capped = rebound.ca_drop(h, 1000, rebound.LONG_CRYSTAL_WIDTH,
-                                 max_speed=rebound.ROUND1_MAX_SPEED)  # fmt: skip
+                                 max_speed=rebound.CAPPED_MAX_SPEED)  # fmt: skip
         free = rebound.ca_drop(h, 1000, rebound.LONG_CRYSTAL_WIDTH)
         assert capped.first_rebound == pytest.approx(4 / h)
         assert free.first_rebound == pytest.approx(0.5)

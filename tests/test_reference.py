@@ -146,7 +146,7 @@ def test_the_other_falls_match_the_reference(seed, fall):
     ],
 )
 def test_the_support_rule_matches_the_reference(fall, species, disk, grains):
-    """Hand-built beds of issue 11's support rule, from placement to rest, sub-step by
+    """Hand-built beds of the support rule of disks, from placement to rest, sub-step by
     sub-step: rolls, drops and slides down a wall, in both falls."""
     from seg_env.engine.state import Workspace, empty_lattice, place
 

@@ -1,6 +1,6 @@
 """The paper's claims, tested on the default model over the test seeds (bounded runs).
 
-The claims of the figures issue (#15) on 32 test seeds, the ones not met among them as strict
+The claims on 32 test seeds, the ones not met among them as strict
 expected failures that carry their values, are in tests/test_claims.py; this file keeps the
 checks of the reproduce command and of its helpers.
 """

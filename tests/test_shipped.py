@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import yaml
+
 from seg_env.agents.cli import policy_task, resolve_policy
 from seg_env.agents.ppo import shipped_models
 

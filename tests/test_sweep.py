@@ -4,10 +4,10 @@ The Ray Tune sweep is in tests/test_ray.py."""
 from __future__ import annotations
 
 import pytest
+
 from seg_env.agents import schedules
 from seg_env.agents.schedules import available_schedules, make_schedule, tuned_schedules
 from seg_env.agents.sweep import load_sweep, run_sweep
-
 from seg_env.envs.env import VibratoryBedEnv
 
 MIXING = "seg_env/VibratoryMixing-v1"
@@ -43,6 +43,18 @@ def test_a_local_sweep_writes_its_files_and_an_entry_evaluate_can_run(tmp_path, 
     assert policy.profile[0] == stored["wall"]
     # the bundled entries are still there beside the user's
     assert set(tuned_schedules(schedules.BUNDLED_TUNED)) <= set(tuned_schedules())
+
+
+def test_a_sweep_resumes_from_its_optuna_storage(tmp_path):
+    from seg_env.agents.sweep import search_optuna
+
+    whole = search_optuna(load_sweep(config(trials=5)), tmp_path / "whole.db")
+    part = search_optuna(load_sweep(config(trials=2)), tmp_path / "part.db")  # "stopped"
+    resumed = search_optuna(load_sweep(config(trials=5)), tmp_path / "part.db")
+    assert len(whole) == 5 and resumed[:2] == part
+    assert resumed == whole  # the same proposals as an uninterrupted sweep
+    again = search_optuna(load_sweep(config(trials=5)), tmp_path / "part.db", fresh=True)
+    assert again == whole
 
 
 @pytest.mark.parametrize(

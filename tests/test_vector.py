@@ -7,10 +7,10 @@ import gymnasium as gym
 import numba
 import numpy as np
 import pytest
-from seg_env.agents.sb3 import SB3VecEnv
 from stable_baselines3.common.vec_env import DummyVecEnv, VecCheckNan, VecMonitor, VecNormalize
 
 from seg_env import ENV_IDS
+from seg_env.agents.sb3 import SB3VecEnv
 from seg_env.envs.vector import VibratoryBedVectorEnv
 
 MIXING, SEPARATION = ENV_IDS

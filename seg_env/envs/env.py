@@ -125,32 +125,35 @@ class VibratoryBedEnv(TaskAttributes, gym.Env):
 
     ## Version History
 
-    - v1, engine rules part 3: `dynamics.max_speed` defaults to 3000 rows (was 8): a fall's
+    Changes made under v1 before versions were pinned (``tests/test_versions.py`` pins them
+    now), newest first:
+
+    - v1: `dynamics.max_speed` defaults to 3000 rows (was 8): a fall's
       speed has no cap inside a container, as a glass bead's air drag binds only after metres
       (docs/model.md, `max_speed`); poured beds change, so episodes of the same seed differ
       from earlier v1 releases.
-    - v1, engine rules part 3: the lift moves the bed up as a whole: a particle whose target
+    - v1: the lift moves the bed up as a whole: a particle whose target
       holds one not yet lifted waits for it, so a uniform lift is a translation of a bed with
       intruders too (the top-down order alone left the grains beside an intruder's lower
       flank behind; docs/model.md, The lift as a translation): the default dynamics change, so
       episodes of the same seed differ from earlier v1 releases.
-    - v1, engine rules part 3: `dynamics.friction` defaults to 0 (was 0.2), set against the
+    - v1: `dynamics.friction` defaults to 0 (was 0.2), set against the
       DEM's rebound of a grain dropped on a crystal (docs/model.md, Knobs): the default
       dynamics change, so episodes of the same seed differ from earlier v1 releases.
-    - v1, engine rules part 3: `dynamics.fall` accepts a third experimental update,
+    - v1: `dynamics.fall` accepts a third experimental update,
       `unzip`, the rigid fall started from the bottom up (docs/model.md); the default,
       `rigid`, and the other updates are unchanged bit for bit.
-    - v1, engine rules part 3: `dynamics.fall` accepts two experimental updates,
+    - v1: `dynamics.fall` accepts two experimental updates,
       `lowest_first` and `synchronous_drop` (docs/model.md); the default, `rigid`, and so
       the default dynamics, are unchanged bit for bit.
-    - v1, engine rules part 3: `dynamics.fall_jitter` is removed (it was 0, off, by default,
+    - v1: `dynamics.fall_jitter` is removed (it was 0, off, by default,
       so the default dynamics are unchanged bit for bit; a scenario naming it is refused).
-    - v1, engine rules part 2: surface flow (a held grain or disk on a slope steeper than
+    - v1: surface flow (a held grain or disk on a slope steeper than
       `dynamics.angle_of_repose`, 24 degrees, rolls down it; docs/model.md, Surface flow).
     - v1: the task written once (`seg_env.envs.task`, `TaskParams`); separation's reward is a cost
       per cycle until T_all plus energy, with potential-based shaping (v0 paid for the mean
       intruder height, so a policy that never finished could outscore a fast one); the reward
-      terms are `time`, `energy`, `progress`. The engine follows rules part 1 (even lifts,
+      terms are `time`, `energy`, `progress`. The engine gains even lifts,
       the rigid fall's straight drop, disk support: docs/model.md). `get_state()` holds
       `potential` (was `progress`); the `simulation` property is gone (`snapshot()`,
       `get_state()` and `cycle` remain).

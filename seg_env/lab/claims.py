@@ -1,4 +1,4 @@
-"""The paper's observations as claims on unseen seeds (engine rules part 3, issue #15).
+"""The paper's observations as claims on unseen seeds.
 
 Each claim is a function that runs its experiment on the test seeds (:mod:`seg_env.lab.seeds`: no
 parameter was chosen on them) and returns what it measured and whether the claim holds. They
@@ -24,7 +24,7 @@ from seg_env.backend import map_seeds
 from seg_env.engine import Simulation
 from seg_env.lab import measures
 from seg_env.lab.controls import centre_and_wall
-from seg_env.lab.rebound import ROUND1_MAX_SPEED
+from seg_env.lab.rebound import CAPPED_MAX_SPEED
 from seg_env.lab.repose import with_shape
 from seg_env.lab.runs import (
     COLLISION_SENSITIVITY,
@@ -41,7 +41,7 @@ from seg_env.lab.stats import (
 )
 from seg_env.scenario import FALL_MODES, Dynamics, Scenario, load_scenario
 
-#: Seeds per set of runs: a log-rank comparison needs at least 32 (issue #15).
+#: Seeds per set of runs: a log-rank comparison needs at least 32.
 CLAIM_SEEDS = 32
 CYCLES = 200
 #: Fig 13's three readings (less lift toward the walls, about h/3 there), at h = 3
@@ -55,9 +55,10 @@ NOISE_SE = 2.5
 AMPLITUDES = (1, 2, 3, 4, 5)
 #: The steady roll is measured from cycle ``cycles // STEADY_FROM_QUARTER`` to the end: by then
 #: the intruders have risen (calibration seeds 0..31 at h = 3, default dynamics: the latest
-#: T_all is 25 cycles under the wall layer, 37 under the linear taper; with round 1's friction
-#: of 0.2, 24 and 52) and the poured mound has settled, two transients that move mass up the
-#: middle under any lift. What is left is the circulation that convection is (docs/model.md).
+#: T_all is 25 cycles under the wall layer, 37 under the linear taper; with the first
+#: release's friction of 0.2, 24 and 52) and the poured mound has settled, two transients that
+#: move mass up the middle under any lift. What is left is the circulation that convection is
+#: (docs/model.md).
 STEADY_FROM_QUARTER = 4
 
 
@@ -323,7 +324,8 @@ def fig12(c: Claims) -> Fig12:
 #: more row (item 8).
 SENSITIVITY = (
     *COLLISION_SENSITIVITY,  # restitution and friction, as the Calibration section varies them
-    ("max_speed", (ROUND1_MAX_SPEED, 1500, 3000, 6000)),  # round 1's cap, halved, doubled
+    # the capped fall, then the default halved and doubled
+    ("max_speed", (CAPPED_MAX_SPEED, 1500, 3000, 6000)),
     ("angle_of_repose", (12.0, 24.0, 48.0)),
     ("quiet_substeps", (2, 3, 6)),
     ("fall", FALL_MODES),
@@ -372,8 +374,8 @@ def sensitivity_markdown(rows: list[Sensitivity], seeds: range, cycles: int) -> 
     lines = ["### 7. Every rule parameter halved and doubled", "",
              f"Calibration seeds {seeds.start}..{seeds.stop - 1}, {cycles} cycles; the "
              "default value is marked (`friction`'s default is 0, which halving and doubling "
-             "leave alone: its rows are round 1's 0.2 and half of it; `restitution` doubled "
-             "is 1, under which no bed settles without friction: 0.75 stands in). T_all: "
+             "leave alone: its rows are the first release's 0.2 and half of it; `restitution` "
+             "doubled is 1, under which no bed settles without friction: 0.75 stands in). T_all: "
              "medians "
              "(fig14_medium, fig15_large); growth, walls − centre and near walls: "
              "fig14_medium as in items 1 and 3; Fig 12: shares of intruder centres in the "
@@ -461,7 +463,7 @@ def report(seeds: int, cycles: int, images: Path) -> str:
 
     c = run_claims(seeds, cycles)
     s = c.seeds
-    lines = ["## Claims on unseen seeds (engine rules part 3)", "",
+    lines = ["## Claims on unseen seeds", "",
              f"`seg_env.lab.claims`, test seeds {s.start}..{s.stop - 1} ({len(s)} per set of runs"
              + ("" if len(s) >= CLAIM_SEEDS else f"; fewer than the {CLAIM_SEEDS} the claims "
                 "ask for, so no verdict here stands") + "), "

@@ -163,7 +163,7 @@ def control_markdown(summaries: list[ControlSummary], cycles: int, seeds: dict) 
              "Drift: the intruders' mean sideways displacement. Left − right: the growth of the "
              "left third's mean surface over the right third's (the poured bed's own value, "
              "which the lift does not make, is the last column); split: the intruders' share "
-             "left of the middle minus right of it. The targets (issue 11, tests/"
+             "left of the middle minus right of it. The targets (tests/"
              "test_controls.py): heap ≤ 1 row, |centre − wall| ≤ 1 row, |drift| ≤ 1 column, "
              "left − right and split within 2.39 standard errors of 0 pooled over h (each "
              "seed's mean over h = 1..5) and within 2.94 at each h: a family-wise 5 % level "

@@ -12,17 +12,16 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import os
 import time
 import warnings
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from seg_env import metrics
+from seg_env import metrics, progress
+from seg_env.backend import LOCAL, Backend, run_tasks
 from seg_env.lab import measures
 from seg_env.lab.controls import centre_and_wall
 from seg_env.lab.measures import two_groups
@@ -66,12 +65,6 @@ class RunResult:
     first: dict
     last: dict
     seconds_per_cycle: float
-
-
-def one_thread() -> None:
-    """A worker process's numba threads: one (set before numba starts its threads; only in
-    the workers, never in the process that calls the runs)."""
-    os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 
 
 def make_model(spec: RunSpec) -> Any:
@@ -126,18 +119,24 @@ def run(spec: RunSpec) -> RunResult:
     )
 
 
-def map_runs(fn: Any, specs: list, jobs: int) -> dict:
-    """``{spec: fn(spec)}``, in ``jobs`` worker processes of one numba thread each (1: in
-    this process)."""
-    if jobs <= 1:
-        return {s: fn(s) for s in specs}
-    with ProcessPoolExecutor(max_workers=jobs, initializer=one_thread) as pool:
-        return dict(zip(specs, pool.map(fn, specs), strict=True))
+def map_runs(fn: Any, specs: list, on: Backend, desc: str = "crosscheck runs") -> dict:
+    """``{spec: fn(spec)}``, one task per spec on ``on`` (:func:`seg_env.backend.run_tasks`:
+    local worker processes of one numba thread each, this process, or Ray; kept in the cache
+    of the enclosing :func:`seg_env.cache.resumable`)."""
+    return dict(zip(specs, run_tasks(fn, [(s,) for s in specs], on, desc=desc), strict=True))
 
 
-def run_all(specs: list[RunSpec], jobs: int) -> dict[RunSpec, RunResult]:
-    """Every run, in ``jobs`` processes (1: in this process), keyed by its spec."""
-    return map_runs(run, specs, jobs)
+def run_all(specs: list[RunSpec], on: Backend) -> dict[RunSpec, RunResult]:
+    """Every run on ``on``, keyed by its spec."""
+    return map_runs(run, specs, on)
+
+
+def where(on: Backend) -> str:
+    """Where the runs ran, in words, for the report's header."""
+    if on.kind == "ray":
+        return "on Ray"
+    processes = on.num_cpus or 1
+    return "in this process" if processes == 1 else f"in {processes} processes"
 
 
 def displacement_field(first: dict, last: dict, bins: tuple[int, int] = ARROW_BINS) -> tuple:
@@ -276,9 +275,9 @@ def fig16_section(results: dict, seeds: range, cycles: int, images: Path) -> str
         lines += ["", "Where the CA is sooner, its intruders rise faster under the same lift than "
               "discs with real contacts do: the CA's ratchet (a void under an intruder filled "
               "at every tap) works at nearly every cycle, while the DEM's frictional bed "
-              "dilates little per tap and its intruders climb by small steps. The figures "
-                  "issue (#15) sets the CA's time scale against this reference and the paper "
-                  "(all four up by about 40 cycles at h = 3)."]  # fmt: skip
+              "dilates little per tap and its intruders climb by small steps. The CA's time "
+                  "scale follows the paper's CA, not this reference (docs/model.md, Time "
+                  "scale)."]  # fmt: skip
     return "\n".join(lines + ["", "![T_all against h](images/crosscheck_fig16.png)", ""])
 
 
@@ -344,7 +343,7 @@ def heap_section(results: dict, name: str, seeds: range, cycles: int, images: Pa
     else:
         heap_text = (
             "more in the DEM: the CA's lift profile, its only wall friction, misses "
-            "part of what wall contacts do (wall shear, surface flow: #14, #15)"
+            "part of what wall contacts do (wall shear, surface flow)"
         )
     roll_ca, roll_dem = rolls["ca", True], rolls["dem", True]
     roll_text = ("both roll the same way" if roll_ca * roll_dem > 0 and min(abs(roll_ca),
@@ -456,12 +455,12 @@ def diffusion_run(spec: tuple[str, int, int, int]) -> tuple[float, float]:
     return measures.lateral_spread(x, inner, settle_tap(taps))
 
 
-def diffusion_section(seeds: range, cycles: int, jobs: int) -> str:
+def diffusion_section(seeds: range, cycles: int, on: Backend) -> str:
     """The sideways motion of the grains of a bed without intruders in both models."""
     taps = min(cycles, DIFFUSION_TAPS)
     models = ("dem", *(f"ca:{f}" for f in FALL_MODES))
     specs = [(m, h, s, taps) for m in models for h in AMPLITUDES for s in seeds]
-    got = map_runs(diffusion_run, specs, jobs)
+    got = map_runs(diffusion_run, specs, on, desc="diffusion runs")
 
     def mean(model: str, h: int, which: int) -> float:
         return _nanmean([got[model, h, s, taps][which] for s in seeds])
@@ -526,8 +525,10 @@ def timing_section(cycles: int = 10) -> str:
                       ""])  # fmt: skip
 
 
-def crosscheck(figures: list[str], seeds: int, cycles: int, out: Path, jobs: int = 2) -> Path:
-    """Run the chosen comparisons and write ``out/crosscheck.md`` with its pictures."""
+def crosscheck(figures: list[str], seeds: int, cycles: int, out: Path,
+               on: Backend = LOCAL) -> Path:  # fmt: skip
+    """Run the chosen comparisons on ``on`` and write ``out/crosscheck.md`` with its pictures
+    (a progress bar over the sections on a terminal)."""
     for f in figures:
         if f not in FIGURES:
             raise ValueError(f"figure: got {f!r}, expected one of {list(FIGURES)} or 'all'")
@@ -542,7 +543,7 @@ def crosscheck(figures: list[str], seeds: int, cycles: int, out: Path, jobs: int
     if "fig12" in figures:
         specs += fig12_specs(chosen, cycles)
     t0 = time.perf_counter()
-    results = run_all(list(dict.fromkeys(specs)), jobs)
+    results = run_all(list(dict.fromkeys(specs)), on)
     which = "all" if list(figures) == list(FIGURES) else " ".join(figures)
     parts = [
         "# The CA against a DEM reference",
@@ -553,22 +554,29 @@ def crosscheck(figures: list[str], seeds: int, cycles: int, out: Path, jobs: int
         "the DEM (`seg_env.lab.dem`, docs/dem.md) is pymunk's rigid discs at d = 1 mm, "
         "g = 9.81 m/s², tapped by a lift of 0.825 h d; its snapshots are rasterised onto "
         "the scenario's lattice so that both are measured by the same functions. "
-        f"{len(results)} runs in {jobs} processes, {time.perf_counter() - t0:.0f} s.",
+        f"{len(results)} runs {where(on)}, {time.perf_counter() - t0:.0f} s.",
         "",
     ]
+    bar = progress.bar(len(figures), "crosscheck", unit="section")
+
+    def done(text: str) -> None:
+        parts.append(text)
+        bar.update()
+
     if "fig16" in figures:
-        parts.append(fig16_section(results, chosen, cycles, images))
+        done(fig16_section(results, chosen, cycles, images))
     for fig, name in (("fig14", "fig14_medium"), ("fig15", "fig15_large")):
         if fig in figures:
-            parts.append(heap_section(results, name, chosen, cycles, images))
+            done(heap_section(results, name, chosen, cycles, images))
     if "fig12" in figures:
-        parts.append(fig12_section(results, chosen, cycles))
+        done(fig12_section(results, chosen, cycles))
     if "diffusion" in figures:
-        parts.append(diffusion_section(chosen, cycles, jobs))
+        done(diffusion_section(chosen, cycles, on))
     if "rebound" in figures:
         from seg_env.lab.rebound import REBOUND_SEEDS, rebound_section
 
-        parts.append(rebound_section(first_test_seeds(max(seeds, REBOUND_SEEDS))))
+        done(rebound_section(first_test_seeds(max(seeds, REBOUND_SEEDS))))
+    bar.close()
     parts.append(timing_section())
     out.mkdir(parents=True, exist_ok=True)
     path = out / "crosscheck.md"

@@ -2,9 +2,9 @@
 
 The measure that fixes the CA's collision parameters (``dynamics.restitution`` and
 ``dynamics.friction``, docs/model.md) against the disc model: it is neither a segregation time
-nor any other figure of the paper, but the rebound and rest behaviour that issue #15 lets the
-DEM set. A small grain falls ``h`` rows onto three close-packed rows of small grains, and
-comes to rest; both models report
+nor any other figure of the paper, but the rebound and rest behaviour, per-tap mechanics
+that the DEM is the reference for. A small grain falls ``h`` rows onto three close-packed rows
+of small grains, and comes to rest; both models report
 
 - *first rebound*: the height of the first bounce above where the grain comes to rest, over
   the height it fell (release to rest);
@@ -38,15 +38,16 @@ CRYSTAL_WIDTH = 12
 CA_SUBSTEP_CAP = 500
 DEM_SECONDS = 1.0
 #: Longer falls, rows, for ``dynamics.max_speed`` (the cap on the speed a fall gains): where a
-#: cap of round 1's 8 rows would bind. A tap's lifts are at most the headroom (10 rows); a
-#: pour's grains fall up to the container's height. On a wider crystal, so that a rebound of
-#: 12 rows does not reach a wall, and read after ``LONG_DEM_SECONDS``.
+#: cap of 8 rows (the first release's capped fall) would bind. A tap's lifts are at most the
+#: headroom (10 rows); a pour's grains fall up to the container's height. On a wider crystal,
+#: so that a rebound of 12 rows does not reach a wall, and read after ``LONG_DEM_SECONDS``.
 LONG_DROP_HEIGHTS = (8, 16, 24)
 LONG_CRYSTAL_WIDTH = 48
 LONG_DEM_SECONDS = 2.0
-ROUND1_MAX_SPEED = 8
-#: The CA's collision parameters tried against the DEM: round 1's defaults (0.5, 0.2) halved
-#: and doubled, and the steps between.
+#: The capped fall: the first release's cap on a fall's speed, in rows.
+CAPPED_MAX_SPEED = 8
+#: The CA's collision parameters tried against the DEM: the first release's defaults (0.5,
+#: 0.2) halved and doubled, and the steps between.
 RESTITUTIONS = (0.25, 0.5, 0.75, 1.0)
 FRICTIONS = (0.0, 0.1, 0.2, 0.4)
 #: The top of glass beads' measured normal restitution (the DEM's default is the bottom):
@@ -219,21 +220,22 @@ def dem_means(h: int, points: int, restitution: float | None = None,
 
 def long_falls_markdown(seeds: range, points: int) -> str:
     """The long falls' table of the Rebound section: the first rebound of the DEM (its default
-    restitution) and of the CA capped at round 1's ``max_speed`` and at the default, for
+    restitution) and of the capped fall's CA (``CAPPED_MAX_SPEED``) and of the default, for
     ``LONG_DROP_HEIGHTS`` on a crystal ``LONG_CRYSTAL_WIDTH`` cells wide."""
     from seg_env.lab.dem import DemParams
 
     cap = Dynamics.max_speed
     rows = [(h, dem_means(h, points, None, LONG_CRYSTAL_WIDTH, LONG_DEM_SECONDS)[0],
-             ca_means(h, seeds, LONG_CRYSTAL_WIDTH, max_speed=ROUND1_MAX_SPEED)[0],
+             ca_means(h, seeds, LONG_CRYSTAL_WIDTH, max_speed=CAPPED_MAX_SPEED)[0],
              ca_means(h, seeds, LONG_CRYSTAL_WIDTH)[0]) for h in LONG_DROP_HEIGHTS]  # fmt: skip
     lines = ["Longer falls, for `max_speed` (the cap on the speed a fall gains, in rows of "
              "fall; docs/model.md, Knobs): the first rebound over the fall on a crystal "
              f"{LONG_CRYSTAL_WIDTH} cells wide (so that no rebound reaches a wall), the DEM at "
              f"restitution {DemParams.restitution:g} read after {LONG_DEM_SECONDS:g} s, the "
-             f"CA capped at round 1's {ROUND1_MAX_SPEED} rows and at the default, {cap}.", "",
+             f"CA capped at {CAPPED_MAX_SPEED} rows (the capped fall) and at the default, "
+             f"{cap}.", "",
              f"| h | DEM {DemParams.restitution:g} first | CA first, `max_speed` "
-             f"{ROUND1_MAX_SPEED} | CA first, `max_speed` {cap} |",
+             f"{CAPPED_MAX_SPEED} | CA first, `max_speed` {cap} |",
              "| ---: | ---: | ---: | ---: |"]  # fmt: skip
     lines += [f"| {h} | {dem:.2f} | {low:.2f} | {high:.2f} |" for h, dem, low, high in rows]
     return "\n".join(lines + [""])

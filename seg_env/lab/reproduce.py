@@ -15,10 +15,10 @@ from pathlib import Path
 
 import numpy as np
 
-from seg_env import metrics
+from seg_env import metrics, progress
 from seg_env.backend import map_seeds
 from seg_env.engine import Simulation
-from seg_env.lab import measures, repose
+from seg_env.lab import claims, measures, repose
 from seg_env.lab.controls import (
     CONTROL_AMPLITUDES,
     CONTROL_CYCLES,
@@ -275,7 +275,7 @@ def calibration(seeds: range, cycles: int) -> str:
                      f"{split} | {heap:+.2f} | {roll:+.2f} | {mixed:+.2f} |")  # fmt: skip
     lines += ["", "The collision parameters about their defaults (restitution 0.5 halved and "
               "raised to 0.75, since 1 never settles without friction; friction 0 against "
-              "round 1's 0.2 and its half): "
+              "the first release's 0.2 and its half): "
               f"median T_all of `fig14_medium` and the control run {probe}.", "",
               "| parameter | value | fig14 T_all | control heap | control roll |",
               "| --- | ---: | --- | ---: | ---: |"]  # fmt: skip
@@ -422,15 +422,21 @@ def reproduce(
              "the test seeds); calibration tables: calibration seeds "
              f"0..{seeds - 1}. Runs that never reach segregation are censored at {cycles} "
              f"cycles (\"> {cycles}\").", ""]  # fmt: skip
+    bar = progress.bar(len(figures), "reproduce", unit="section")
+
+    def done(text: str) -> None:
+        parts.append(text)
+        bar.update()
+
     if "fig11" in figures:
-        parts.append(fig11(chosen, images))
+        done(fig11(chosen, images))
     if "fig12" in figures:
-        parts.append(fig12(chosen, cycles, images))
+        done(fig12(chosen, cycles, images))
     both = {}
     for fig, name in (("fig14", "fig14_medium"), ("fig15", "fig15_large")):
         if fig in figures:
             text, both[name] = fig14_15(name, fig, chosen, cycles, images)
-            parts.append(text)
+            done(text)
     if len(both) == 2:
         m, g = both["fig14_medium"], both["fig15_large"]
         lower = median_value(g) < median_value(m)
@@ -439,17 +445,16 @@ def reproduce(
                   f"{'sooner' if sooner(g, m, cycles) else 'not sooner'} at every cycle "
                   "(`sooner`).", ""]  # fmt: skip
     if "fig16" in figures:
-        parts.append(fig16(chosen, cycles, images))
+        done(fig16(chosen, cycles, images))
     if "claims" in figures:
-        from seg_env.lab import claims
-
-        parts.append(claims.report(seeds, cycles, images))
+        done(claims.report(seeds, cycles, images))
     if "flow" in figures:
-        parts.append(repose.report(seeds, images))
+        done(repose.report(seeds, images))
     if "controls" in figures:
-        parts.append(controls(CONTROL_CYCLES))
+        done(controls(CONTROL_CYCLES))
     if "calibration" in figures:
-        parts.append(calibration(CALIBRATION_SEEDS[:seeds], cycles))
+        done(calibration(CALIBRATION_SEEDS[:seeds], cycles))
+    bar.close()
     path = out / "reproduction.md"
     path.write_text("\n".join(parts))
     return path

@@ -17,8 +17,8 @@ from seg_env.scenario import Dynamics, Scenario, load_scenario
 #: The collision parameters varied about their defaults (the sensitivity tables of the
 #: Calibration section and of the Claims' item 7). Restitution halved is 0.25; doubled it is 1,
 #: no dissipation at all, and without the friction branch no bed settles (the pour's check
-#: refuses it), so 0.75 stands in. Friction's default, 0, has no half or double: round 1's 0.2
-#: and its half.
+#: refuses it), so 0.75 stands in. Friction's default, 0, has no half or double: the first
+#: release's 0.2 and its half.
 COLLISION_SENSITIVITY = (("restitution", (0.25, 0.5, 0.75)), ("friction", (0.0, 0.1, 0.2)))
 #: The default dynamics of the fall (docs/model.md): every run here uses them unless it says.
 CALIBRATED = {"fall": Dynamics.fall}

@@ -1,6 +1,7 @@
-# FROZEN COPY, for `make bench` only: the engine kernels as of the end of round 1 (commit
-# 84f4653), before the rules of issue 11. benchmarks/engine.py times today's default fall
-# against this one on the same scene. Not imported by seg_env; not to be edited.
+# FROZEN COPY, for `make bench` only: the engine kernels of the first release (commit
+# 84f4653), before the even lift, the straight drop and the support of disks.
+# benchmarks/engine.py times today's default fall against this one on the same scene. Not
+# imported by seg_env; not to be edited.
 """Numba kernels of one lattice: the sub-step (fall, move, collide), the settle loop, the lift
 and the pour. Plain functions over arrays, so a ``prange`` loop over lattices can call them.
 
@@ -26,7 +27,7 @@ import math
 import numpy as np
 from numba import njit
 
-GOLDEN = 0x9E3779B97F4A7C15  # the round-1 stream (seg_env/engine/rng.py then), frozen with it
+GOLDEN = 0x9E3779B97F4A7C15  # the first release's stream (seg_env/engine/rng.py then)
 MIX1 = 0xBF58476D1CE4E5B9
 MIX2 = 0x94D049BB133111EB
 UNIT = 1.0 / 9007199254740992.0

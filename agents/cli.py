@@ -16,18 +16,19 @@ from seg_env.agents.schedules import available_schedules, make_schedule
 from seg_env.backend import LOCAL, Backend, chunks, run_tasks, set_threads
 from seg_env.cliargs import add_command, add_long_run, add_seeds, parse_seed_list, positive
 from seg_env.envs.env import VibratoryBedEnv
-from seg_env.envs.registry import ENV_IDS, task_of
+from seg_env.envs.registry import ENV_IDS, env_kwargs_of, newest_ids, task_of
 
 
 def resolve_policy(spec: str, env_id: str) -> tuple[Any, str, dict]:
     """A schedule name or a trained model (its ``model.zip`` or run folder) -> (policy, name,
     env kwargs the policy needs)."""
     if spec in available_schedules():
-        probe = VibratoryBedEnv(task=task_of(env_id))
+        probe = VibratoryBedEnv(**env_kwargs_of(env_id))
         return make_schedule(spec, probe), spec, {}
     planner = parse_spec(spec)
     if planner is not None:
-        policy = MPC(task_of(env_id), **planner)
+        kwargs = env_kwargs_of(env_id)
+        policy = MPC(kwargs.pop("task"), env_kwargs=kwargs, **planner)
         return policy, policy.name, {}
     spec = str(shipped_folder(spec))
     check_policy(spec)
@@ -38,6 +39,10 @@ def resolve_policy(spec: str, env_id: str) -> tuple[Any, str, dict]:
     config = folder / "config.yml"
     env_kwargs = yaml.safe_load(config.read_text()).get("env_kwargs", {}) if config.exists() else {}
     return load_model(path), f"ppo:{folder.name}", dict(env_kwargs)
+
+
+#: Task -> its newest registered id: the CLI's default env.
+NEWEST = newest_ids()
 
 
 def chosen_seeds(args: argparse.Namespace) -> list[int]:
@@ -83,7 +88,7 @@ def policy_task(spec: str, env_id: str, seeds: list[int], max_cycles: int) -> li
     """One task of a benchmark: ``spec`` on one chunk of seeds, in one native vector env."""
     policy, name, env_kwargs = resolve_policy(spec, env_id)
     set_threads()  # again: loading a model imports torch
-    return harness.run_policy(policy, name, {"task": task_of(env_id), **env_kwargs}, seeds,
+    return harness.run_policy(policy, name, {**env_kwargs_of(env_id), **env_kwargs}, seeds,
                               max_cycles)  # fmt: skip
 
 
@@ -147,12 +152,31 @@ def add_mpc_options(parser: argparse.ArgumentParser) -> None:
                              "benchmark")  # fmt: skip
 
 
+def recorded_env(spec: str) -> str | None:
+    """The env id a trained model's ``config.yml`` records (a shipped model or a run folder),
+    or None for a schedule, mpc or a model without one."""
+    if parse_spec(spec) is not None or spec in available_schedules():
+        return None
+    path = Path(shipped_folder(spec))
+    config = (path if path.is_dir() else path.parent) / "config.yml"
+    if not config.is_file():
+        return None
+    return yaml.safe_load(config.read_text()).get("env_id")
+
+
 def cmd_evaluate(args: argparse.Namespace) -> int:
     if args.episodes is not None:
         args.seeds = args.episodes
     seeds = chosen_seeds(args)
     (spec,) = mpc_specs(args.policy, args, both=False)
     check_policy(spec)
+    trained_on = recorded_env(spec)
+    if args.env is None:
+        args.env = trained_on or NEWEST["mixing"]
+    elif trained_on is not None and args.env != trained_on:
+        raise ValueError(f"--env: got {args.env!r}, but {args.policy!r} was trained on "
+                         f"{trained_on!r} (its config.yml); evaluate it there, or leave --env "
+                         "out")  # fmt: skip
     _, name, _ = resolve_policy(spec, args.env)
     tasks = [(spec, args.env, chunk, args.max_cycles) for chunk in chunks(seeds)]
     episodes = [e for part in run_tasks(policy_task, tasks, LOCAL, desc="evaluate")
@@ -204,7 +228,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     )
     train = add_command(sub, "train", "train a PPO baseline on the batched VectorEnv")
     train.add_argument("--algo", default="ppo", choices=["ppo"], help="the algorithm")
-    train.add_argument("--env", default=ENV_IDS[0], help=env_help)
+    train.add_argument("--env", default=NEWEST["mixing"], help=env_help)
     train.add_argument("--config", help="zoo-style hyperparameter file (unset: the bundled "
                        "configs/agents/ppo.yml)")  # fmt: skip
     train.add_argument("--timesteps", type=positive, help="total timesteps (unset: the "
@@ -214,7 +238,8 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     train.set_defaults(run=cmd_train)
     evaluate = add_command(sub, "evaluate", "episode statistics of one policy")
     evaluate.add_argument("policy", help=policies_help())
-    evaluate.add_argument("--env", default=ENV_IDS[0], help=env_help)
+    evaluate.add_argument("--env", help=env_help + "; unset: the id a trained model's "
+                          "config.yml records, else the newest mixing id")  # fmt: skip
     add_seeds(evaluate, 8, evaluation, seed_list=True)
     evaluate.add_argument("--episodes", type=positive, metavar="N",
                           help="an alias of --seeds, kept for older scripts")  # fmt: skip
@@ -225,7 +250,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     add_long_run(evaluate, resumable=False)
     evaluate.set_defaults(run=cmd_evaluate)
     bench = add_command(sub, "benchmark", "compare policies on the evaluation seeds")
-    bench.add_argument("--env", default=ENV_IDS[0], help=env_help)
+    bench.add_argument("--env", default=NEWEST["mixing"], help=env_help)
     bench.add_argument("--policies", nargs="*", metavar="POLICY",
                        help="the policies to compare (unset: every schedule tuned or built in "
                             "for --env). Each is " + policies_help())  # fmt: skip

@@ -15,6 +15,7 @@ from typing import Any
 import yaml
 
 from seg_env.agents.sb3 import SB3VecEnv
+from seg_env.envs.registry import env_kwargs_of
 from seg_env.envs.vector import VibratoryBedVectorEnv
 from seg_env.resources import bundled, bundled_models
 
@@ -67,9 +68,9 @@ def _policy_kwargs(text: str) -> dict:
 
 
 def make_vec(env_id: str, n_envs: int, env_kwargs: dict, max_episode_steps: int = 200):
-    task = "mixing" if "Mixing" in env_id else "separation"
+    """``n_envs`` native envs of ``env_id`` (its task and pins) behind SB3's interface."""
     return SB3VecEnv(VibratoryBedVectorEnv(num_envs=n_envs, max_episode_steps=max_episode_steps,
-                                           task=task, **env_kwargs))  # fmt: skip
+                                           **env_kwargs_of(env_id), **env_kwargs))  # fmt: skip
 
 
 def train(env_id: str, out: Path, timesteps: int | None = None, seed: int = 0,

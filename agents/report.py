@@ -1,6 +1,6 @@
 """`make baselines`: the benchmark protocol, written to docs/benchmarks.md.
 
-For each v1 task:
+For the newest registered id of each task:
 
 1. PPO with the zoo config (`configs/agents/ppo.yml`) on 3 training seeds (0, 1, 2), into
    runs/ppo_<env>_s<seed>/; the models are copied into `agents/models/` (the shipped
@@ -32,7 +32,7 @@ from seg_env.agents.cli import run_benchmark
 from seg_env.agents.ppo import MODELS
 from seg_env.agents.schedules import SCHEDULES, available_schedules
 from seg_env.backend import Backend
-from seg_env.envs.registry import ENV_IDS, task_of
+from seg_env.envs.registry import newest_ids, task_of
 from seg_env.envs.task import describe_reward, task_params
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -297,7 +297,7 @@ def main() -> None:
     if MODELS.is_dir():  # the shipped set is exactly what this run ships
         shutil.rmtree(MODELS)
     sections, beaten, reasons = [], [], []
-    for env_id in ENV_IDS:
+    for env_id in newest_ids().values():  # the newest id of each task
         with cache.resumable(fresh=args.fresh, folder=ROOT / "runs" / "cache"):
             text, beats, why = section(env_id, seeds, args.max_cycles, on, args.timesteps)
         sections.append(text)

@@ -37,7 +37,7 @@ from seg_env import progress
 from seg_env.agents import harness
 from seg_env.agents.schedules import SCHEDULES, make_schedule, schedule_params, user_tuned_file
 from seg_env.backend import LOCAL, MAX_RETRIES, Backend, chunks, connect, run_tasks
-from seg_env.envs.registry import ENV_IDS, task_of
+from seg_env.envs.registry import ENV_IDS, env_kwargs_of
 
 KEYS = ("name", "env", "schedule", "params", "start", "trials", "tuning_seeds",
         "rescore_seeds", "max_cycles", "sampler_seed")  # fmt: skip
@@ -162,7 +162,7 @@ def load_sweep(config: str | Path | dict) -> SweepConfig:
     # the family must take these parameters, at the start and at every corner of the box
     from seg_env.envs.env import VibratoryBedEnv
 
-    probe = VibratoryBedEnv(task=task_of(env))
+    probe = VibratoryBedEnv(**env_kwargs_of(env))
     corners = [dict(zip(params, c, strict=True)) for c in itertools.product(*params.values())]
     for point in [cfg.start, *corners]:
         try:
@@ -190,11 +190,11 @@ def schedule_task(env_id: str, family: str, params: dict[str, float], seeds: lis
     """The episode returns of ``family`` with ``params`` on one chunk of seeds."""
     from seg_env.envs.vector import VibratoryBedVectorEnv
 
-    task = task_of(env_id)
-    probe = VibratoryBedVectorEnv(num_envs=1, task=task)
+    kwargs = env_kwargs_of(env_id)
+    probe = VibratoryBedVectorEnv(num_envs=1, **kwargs)
     policy = make_schedule(family, probe, **params)  # typed by the caller (typed())
     probe.close()
-    episodes = harness.run_policy(policy, family, {"task": task}, seeds, max_cycles)
+    episodes = harness.run_policy(policy, family, kwargs, seeds, max_cycles)
     return [e.episode_return for e in episodes]
 
 

@@ -164,6 +164,11 @@ class Dynamics:
     quiet_substeps: int = 3  # K: a cycle ends after K sub-steps in which nothing moved
     max_substeps: int = 2000  # cap on the sub-steps of one cycle
     angle_of_repose: float = 24.0  # degrees: surface grains flow down steeper slopes
+    # the probability, per sub-step of flight, that a falling intruder (a multi-cell particle)
+    # stays where it is while the small grains around it fall on, so that they fill the room
+    # it leaves under it (void filling); 0 is off, the default; 0.5 is the value set against
+    # the DEM, an option (docs/model.md, Intruder lag). Rigid falls only.
+    intruder_lag: float = 0.0
 
     def __post_init__(self) -> None:
         _float("", "dynamics.restitution", self.restitution, 0.0, 1.0)
@@ -174,6 +179,7 @@ class Dynamics:
         _int("", "dynamics.quiet_substeps", self.quiet_substeps)
         _int("", "dynamics.max_substeps", self.max_substeps)
         _float("", "dynamics.angle_of_repose", self.angle_of_repose, 0.0, 60.0)
+        _float("", "dynamics.intruder_lag", self.intruder_lag, 0.0, 0.95)
 
 
 @dataclass(frozen=True)

@@ -60,19 +60,40 @@ def test_a_uniform_lift_builds_no_heap(summaries, name, h):
 #: test seeds; with the cap, 1.01 to 1.12 at h = 2..5 and within it at h = 1). The claims'
 #: steady roll (cycles 50..200) of the same bed under a uniform lift is +0.02 +- 0.01: the
 #: intruders' rise, not a roll that lasts (docs/model.md).
-RISE_NOT_ROLL = pytest.mark.xfail(strict=True, reason="fig14_medium: centre - wall +1.17 to "
-                                  "+1.39 rows at h = 1..5 in 100 cycles, the intruders' rise "
-                                  "under the middle")  # fmt: skip
+RISE_NOT_ROLL = pytest.mark.xfail(strict=True, reason="centre - wall over 100 cycles: "
+                                  "fig14_medium +1.23 to +1.39 rows, fig15_large +3.6 to +3.7 "
+                                  "rows at h = 1..5, the intruders' rise under the middle; read "
+                                  "as a flow (the windowed roll), under 0.15 rows")  # fmt: skip
 
 
 @pytest.mark.parametrize(
     ("name", "h"),
-    [pytest.param(name, h, marks=RISE_NOT_ROLL) if name == "fig14_medium"
+    [pytest.param(name, h, marks=RISE_NOT_ROLL) if name != "pile_small"
      else (name, h) for name in SEEDS for h in CONTROL_AMPLITUDES],
 )  # fmt: skip
 def test_a_uniform_lift_drives_no_roll(summaries, name, h):
     s = summaries[name, h]
     assert abs(s.roll()) <= 1.0, f"centre - wall tracer displacement {s.roll():.2f} rows"
+
+
+#: At h = 1 (a lift of 0 or 2 rows) fig14_medium's intruders still rise under the middle after
+#: cycle 50, and the small grains they displace sink there: a windowed roll of -0.14 +- 0.04
+#: rows (3.3 standard errors; under the half-row bound).
+STILL_RISING = pytest.mark.xfail(strict=True, reason="fig14_medium at h = 1: windowed roll "
+                                 "-0.141 +- 0.043 rows, the intruders still rising after "
+                                 "cycle 50")  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    ("name", "h"),
+    [pytest.param(name, h, marks=STILL_RISING) if (name, h) == ("fig14_medium", 1)
+     else (name, h) for name in SEEDS for h in CONTROL_AMPLITUDES],
+)  # fmt: skip
+def test_a_uniform_lift_drives_no_windowed_roll(summaries, name, h):
+    """The roll read as a flow (seg_env.lab.measures.windowed_flow, 10-cycle windows from
+    cycle 50): within 2.5 standard errors of 0, and at most half a row."""
+    m, e = summaries[name, h].mean.windowed_roll, summaries[name, h].stderr.windowed_roll
+    assert within(m, e, 2.5) and abs(m) <= 0.5, f"windowed roll {m:+.3f} +- {e:.3f} rows"
 
 
 @pytest.mark.parametrize("h", CONTROL_AMPLITUDES)

@@ -20,7 +20,7 @@ def reference_of(sim: Simulation) -> ReferenceLattice:
 def reference_of_state(state, sc) -> ReferenceLattice:
     d = sc.dynamics
     return ReferenceLattice(state, species_r2(sc), d.restitution, d.friction, d.max_speed,
-                            d.angle_of_repose)  # fmt: skip
+                            d.angle_of_repose, d.intruder_lag)  # fmt: skip
 
 
 def lift_both(sim: Simulation, rng: np.random.Generator, cycle: int) -> ReferenceLattice:
@@ -129,6 +129,39 @@ def test_the_other_falls_match_the_reference(seed, fall):
             assert at_rest == (active == 0)
             if at_rest:
                 break
+
+
+@pytest.mark.parametrize(
+    ("seed", "fall", "lag"),
+    [(1000, "rigid", 0.3), (1001, "rigid", 0.7), (1002, "lowest_first", 0.5),
+     (1003, "unzip", 0.5)],
+)  # fmt: skip
+def test_the_intruder_lag_matches_the_reference(seed, fall, lag):
+    """A falling intruder that lags a sub-step (``dynamics.intruder_lag``) draws and holds
+    alike in the kernel and the reference, a lagging bed still comes to rest, and the lag
+    acts (the same lifts without it end elsewhere)."""
+
+    def run(lag_value: float, check: bool) -> Simulation:
+        data = scenario(18, 110, 0.2, 0.5)
+        data["dynamics"].update({"fall": fall, "intruder_lag": lag_value})
+        sim = Simulation(load_scenario(data), seed=seed)
+        rng = np.random.default_rng(seed)
+        for cycle in range(3):
+            ref = lift_both(sim, rng, cycle)
+            for k in range(400):
+                active, _ = ref.step(fall)
+                at_rest = settle(sim.state, sim._work, sim.scenario.dynamics, 1, 1)[2]
+                if check:
+                    assert_same(sim, ref, f"after sub-step {k} of cycle {cycle}")
+                    assert at_rest == (active == 0)
+                if at_rest:
+                    break
+            assert at_rest, f"cycle {cycle} did not come to rest"
+        return sim
+
+    lagging = run(lag, check=True)
+    plain = run(0.0, check=False)
+    assert not np.array_equal(lagging.state.centre, plain.state.centre)
 
 
 @pytest.mark.parametrize(

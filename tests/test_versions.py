@@ -9,6 +9,7 @@ a new version (``-v<N+1>``) with the new behaviour and keep the old id as it was
 from __future__ import annotations
 
 import hashlib
+import warnings
 from typing import Any
 
 import gymnasium as gym
@@ -67,7 +68,9 @@ def random_action(space: gym.Space, rng: np.random.Generator) -> np.ndarray:
 
 def stream_hash(env_id: str, obs_mode: str, steps: int = STEPS) -> str:
     """The sha256 of ``steps`` steps of ``env_id`` from seed 0 (see the module's docstring)."""
-    env = gym.make(env_id, obs=obs_mode)
+    with warnings.catch_warnings():  # an older version's "out of date" notice
+        warnings.simplefilter("ignore", DeprecationWarning)
+        env = gym.make(env_id, obs=obs_mode)
     rng = np.random.default_rng(0)
     h = hashlib.sha256()
     obs, info = env.reset(seed=0)

@@ -11,6 +11,7 @@ fresh environment's site-packages.
 from __future__ import annotations
 
 import os
+import shutil
 import subprocess
 import sys
 import sysconfig
@@ -60,7 +61,10 @@ def run(cmd: list[str], cwd: Path, env: dict[str, str] | None = None) -> str:
 @pytest.mark.slow
 def test_the_wheel_installs_and_runs_from_an_empty_folder(tmp_path: Path) -> None:
     dist = tmp_path / "dist"
-    run([sys.executable, "-m", "pip", "wheel", str(ROOT), "--no-deps", "--no-build-isolation",
+    source = tmp_path / "source"  # a copy: setuptools' build/ folder stays out of the checkout
+    shutil.copytree(ROOT, source, ignore=shutil.ignore_patterns(
+        ".git", ".venv", "runs", "build", "dist", "*.egg-info", "__pycache__", "docs"))  # fmt: skip
+    run([sys.executable, "-m", "pip", "wheel", str(source), "--no-deps", "--no-build-isolation",
          "--no-index", "-q", "-w", str(dist)], cwd=tmp_path)  # fmt: skip
     (wheel,) = dist.glob("seg_env-*.whl")
     names = zipfile.ZipFile(wheel).namelist()

@@ -15,10 +15,13 @@ default:
   ent_coef: 0.0
   policy_kwargs: "dict(net_arch=[64, 64])"
 
-seg_env/VibratoryMixing-v1:
+# Every version of a task takes the same block (a YAML anchor, one source).
+seg_env/VibratoryMixing-v1: &mixing
   gamma: 0.99
   env_kwargs: {obs: features, action: continuous}
+seg_env/VibratoryMixing-v2: *mixing
 
-seg_env/VibratorySeparation-v1:
+seg_env/VibratorySeparation-v1: &separation
   gamma: 0.98
   env_kwargs: {obs: features, action: continuous}
+seg_env/VibratorySeparation-v2: *separation

@@ -34,7 +34,7 @@ from seg_env.scenario import Dynamics
 LATTICE_FIELDS = ("owner", "counters", "centre", "kind", "vdir", "speed", "rng")
 SCRATCH_FIELDS = ("stamp", "active", "move", "awake", "order", "flags")
 PARAMETER_FIELDS = ("restitution", "friction", "max_speed", "fall", "quiet_substeps",
-                    "max_substeps", "flow_window", "flow_drop")  # fmt: skip
+                    "max_substeps", "flow_window", "flow_drop", "intruder_lag")  # fmt: skip
 # flow_window and flow_drop are derived from ``angle_of_repose`` (:func:`repose_window`)
 REPOSE_WINDOWS = range(4, 17)  # columns a surface grain looks ahead to judge the slope
 
@@ -77,7 +77,8 @@ def parameters(dyn: Dynamics) -> tuple:
     cycle's 300 on ``fig14_medium`` (a development timing; docs/model.md, Speed)."""
     window, drop = repose_window(dyn.angle_of_repose)
     return (float(dyn.restitution), float(dyn.friction), int(dyn.max_speed), fall_code(dyn),
-            int(dyn.quiet_substeps), int(dyn.max_substeps), window, drop)  # fmt: skip
+            int(dyn.quiet_substeps), int(dyn.max_substeps), window, drop,
+            float(dyn.intruder_lag))  # fmt: skip
 
 
 def lattice_block(arrays: Mapping[str, np.ndarray] | object) -> tuple[np.ndarray, ...]:

@@ -29,7 +29,7 @@ from seg_env.codes import (
     WALL,
 )
 from seg_env.engine.jit import LEAF
-from seg_env.engine.rng import rand_below
+from seg_env.engine.rng import rand_below, rand_unit
 from seg_env.engine.steps import (
     STAY,
     after_move,
@@ -109,8 +109,8 @@ def shuffled_candidates(owner, centre, kind, vdir, speed, rng, ncells, lead, nle
 @njit(**LEAF)
 def substep(owner, counters, centre, kind, vdir, speed, rng, cells, ncells, lead, nlead, trail,
             ntrail, extent, mass, contact, ncontact, side, restitution, friction, max_speed,
-            fall_mode, quiet_substeps, max_substeps, flow_window, flow_drop, stamp,
-            active, move, awake, order, flags, now):  # fmt: skip
+            fall_mode, quiet_substeps, max_substeps, flow_window, flow_drop, intruder_lag,
+            stamp, active, move, awake, order, flags, now):  # fmt: skip
     """One synchronous sub-step (the paper's update); returns ``(n_active, n_moved)``.
 
     1. The awake particles that move, or leave rest (:func:`rest_step`), are *active*.
@@ -219,8 +219,8 @@ def substep(owner, counters, centre, kind, vdir, speed, rng, cells, ncells, lead
 def substep_rigid(owner, counters, centre, kind, vdir, speed, rng, cells, ncells, lead, nlead,
                   trail, ntrail, extent, mass, contact, ncontact, side, restitution, friction,
                   max_speed, fall_mode, quiet_substeps, max_substeps, flow_window,
-                  flow_drop, stamp, active, link, awake, order, flags, now, heads, tails,
-                  woken):  # fmt: skip
+                  flow_drop, intruder_lag, stamp, active, link, awake, order, flags, now, heads,
+                  tails, woken):  # fmt: skip
     """The ``rigid`` fall (the default; a documented departure): returns
     ``(n_active, n_moved)``.
 
@@ -338,6 +338,10 @@ def substep_rigid(owner, counters, centre, kind, vdir, speed, rng, cells, ncells
                 elif free_se:
                     step = SE
                 else:
+                    continue
+                if intruder_lag > 0.0 and not single and rand_unit(rng) < intruder_lag:
+                    flags[p] |= MOVED  # it lags: a sub-step of flight held where it is
+                    n_moved += 1
                     continue
             elif single:
                 nr, nc = neighbour(r, c, d)

@@ -42,7 +42,8 @@ class ReferenceLattice:
     """Python objects built from a :class:`LatticeState`; :meth:`to_state` converts back."""
 
     def __init__(self, state: LatticeState, r2: tuple[int, ...], restitution: float,
-                 friction: float, max_speed: int, angle_of_repose: float) -> None:  # fmt: skip
+                 friction: float, max_speed: int, angle_of_repose: float,
+                 intruder_lag: float = 0.0) -> None:  # fmt: skip
         self.height, self.width = state.owner.shape
         self.walls = {tuple(c) for c in np.argwhere(state.owner == WALL).tolist()}
         self.r2 = r2
@@ -55,6 +56,7 @@ class ReferenceLattice:
         self.restitution = restitution
         self.friction = friction
         self.max_speed = max_speed
+        self.intruder_lag = intruder_lag
         self.flow_window, self.flow_drop = repose_window(angle_of_repose)
         self.occupant: dict[tuple[int, int], int] = {}
         for p, c in enumerate(self.centre):
@@ -355,6 +357,10 @@ class ReferenceLattice:
             if d == FALL:
                 step = self.fall_step(p, closed)
                 if step < 0:
+                    continue
+                if (self.intruder_lag > 0 and len(disk_axial(self.r2[self.kind[p]])) > 1
+                        and self.stream.rand_unit() < self.intruder_lag):  # fmt: skip
+                    moved.add(p)  # it lags: a sub-step of flight held where it is
                     continue
             elif self.free(p, d) and (not closed or not self.entered(p, d) & closed):
                 step = d

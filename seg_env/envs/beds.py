@@ -10,7 +10,9 @@ lattice and measures it in one numba call each, and evaluates the task
 from __future__ import annotations
 
 import copy
+import dataclasses
 from collections import OrderedDict
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
@@ -44,7 +46,7 @@ from seg_env.envs.task import (
     terminated,
     zero_terms,
 )
-from seg_env.scenario import Scenario, load_scenario
+from seg_env.scenario import Dynamics, FrictionProfile, Scenario, load_scenario
 
 _BANK: OrderedDict[tuple, dict] = OrderedDict()  # (scenario, bed seed) -> settled start state
 _BANK_LIMIT = 256
@@ -68,12 +70,40 @@ def draw_start(np_random: np.random.Generator, bank_size: int) -> tuple[int, np.
     return bed, seed_stream(int(np_random.integers(2**63 - 1)))
 
 
+def with_overrides(scenario: Scenario, dynamics: Mapping[str, Any] | None,
+                   profile: Mapping[str, Any] | None) -> Scenario:  # fmt: skip
+    """``scenario`` with an env's ``dynamics`` and ``profile`` overrides (the fields of
+    :class:`~seg_env.scenario.Dynamics` and :class:`~seg_env.scenario.FrictionProfile`): how a
+    registered version pins its rules whatever the scenario files say."""
+    for name, given, cls in (("dynamics", dynamics, Dynamics), ("profile", profile,
+                                                                 FrictionProfile)):  # fmt: skip
+        if given is None:
+            continue
+        if not isinstance(given, Mapping):
+            raise ValueError(f"{name}: got {given!r}, expected a mapping of "
+                             f"{cls.__name__} fields or None")  # fmt: skip
+        unknown = set(given) - {f.name for f in dataclasses.fields(cls)}
+        if unknown:
+            raise ValueError(
+                f"{name}: got {sorted(unknown)}, expected fields of "
+                f"{cls.__name__}: {[f.name for f in dataclasses.fields(cls)]}"
+            )
+    if profile:
+        scenario = scenario.with_profile(**profile)
+    if dynamics:
+        scenario = scenario.with_dynamics(**dynamics)
+    return scenario
+
+
 def build_beds(n: int, scenario: Any, task: str, obs: str, action: str,
                render_mode: str | None, render_modes: list[str], bank_size: int,
+               dynamics: Mapping[str, Any] | None = None,
+               profile: Mapping[str, Any] | None = None,
                **task_kwargs: Any) -> BedBatch:  # fmt: skip
     """The batch of ``n`` beds an env of these arguments steps, after checking them (a
     ValueError names the bad one); ``task_kwargs`` override the task's :class:`TaskParams`
-    (``None`` keeps a default)."""
+    (``None`` keeps a default), ``dynamics`` and ``profile`` the scenario's
+    (:func:`with_overrides`)."""
     params = task_params(task, **task_kwargs)
     if obs not in OBS_MODES:
         raise ValueError(f"obs: got {obs!r}, expected one of {OBS_MODES}")
@@ -89,7 +119,10 @@ def build_beds(n: int, scenario: Any, task: str, obs: str, action: str,
     ):
         raise ValueError(f"bank_size: got {bank_size!r}, expected an integer in [1, 1000000]")
     scenario = load_scenario(params.scenario if scenario is None else scenario)
-    return BedBatch(scenario, params, n, obs, action, int(bank_size))
+    scenario = with_overrides(scenario, dynamics, profile)
+    beds = BedBatch(scenario, params, n, obs, action, int(bank_size))
+    beds.overrides = (dynamics, profile)
+    return beds
 
 
 class TaskAttributes:
@@ -147,6 +180,8 @@ class BedBatch:
 
     def __init__(self, scenario: Scenario, params: TaskParams, n: int, obs_mode: str,
                  action_mode: str, bank_size: int = 16) -> None:  # fmt: skip
+        #: the env's ``dynamics`` and ``profile`` overrides, kept for a switched scenario
+        self.overrides: tuple[Mapping[str, Any] | None, Mapping[str, Any] | None] = (None, None)
         state, work = initial_lattice(scenario, 0)
         self.scenario = scenario
         self.params = params

@@ -17,6 +17,7 @@ from seg_env.envs.beds import (
     draw_start,
     env_state,
     starting_state,
+    with_overrides,
 )
 from seg_env.envs.task import INFO_KEYS, total_reward
 from seg_env.scenario import Scenario, load_scenario
@@ -125,6 +126,10 @@ class VibratoryBedEnv(TaskAttributes, gym.Env):
 
     ## Version History
 
+    - v1 (pinned by `tests/test_versions.py` since 0.2.0): `dynamics.intruder_lag` is an
+      option, off by default, so v1 is unchanged bit for bit; the envs take `dynamics=` and
+      `profile=` overrides of the scenario's.
+
     Changes made under v1 before versions were pinned (``tests/test_versions.py`` pins them
     now), newest first:
 
@@ -179,11 +184,14 @@ class VibratoryBedEnv(TaskAttributes, gym.Env):
         time_cost: float | None = None,
         segregation_weight: float | None = None,
         progress_weight: float | None = None,
+        dynamics: dict[str, Any] | None = None,
+        profile: dict[str, Any] | None = None,
     ) -> None:
         self.beds = build_beds(
             1, scenario, task, obs, action, render_mode, self.metadata["render_modes"],
-            bank_size, n_zones=n_zones, max_lift=max_lift, min_mean_lift=min_mean_lift,
-            energy_cost=energy_cost, horizon=horizon, n_bands=n_bands, time_cost=time_cost,
+            bank_size, dynamics, profile, n_zones=n_zones, max_lift=max_lift,
+            min_mean_lift=min_mean_lift, energy_cost=energy_cost, horizon=horizon,
+            n_bands=n_bands, time_cost=time_cost,
             segregation_weight=segregation_weight, progress_weight=progress_weight,
         )  # fmt: skip
         self.render_mode = render_mode
@@ -284,8 +292,10 @@ class VibratoryBedEnv(TaskAttributes, gym.Env):
                 f"options['scenario']: got a {new.width} x {new.height} (+{new.headroom}) "
                 f"container, expected {old.width} x {old.height} (+{old.headroom}) (the spaces)"
             )
-        beds = BedBatch(scenario, self.params, 1, self.obs_mode, self.action_mode,
-                        self.bank_size)  # fmt: skip
+        overrides = self.beds.overrides
+        beds = BedBatch(with_overrides(scenario, *overrides), self.params, 1, self.obs_mode,
+                        self.action_mode, self.bank_size)  # fmt: skip
+        beds.overrides = overrides
         if self.obs_mode == "surface" and beds.layout.n_species > self.beds.layout.n_species:
             raise ValueError("options['scenario']: more species than the observation space")
         self.beds = beds

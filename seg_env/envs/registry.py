@@ -20,7 +20,9 @@ class EnvEntry:
     kwargs: dict[str, Any] = field(default_factory=dict)
 
 
-#: Every registered id, oldest first within a task.
+#: Every registered id, oldest first within a task. A new version pins nothing itself (it
+#: takes the defaults); the older one gets ``kwargs`` that keep what it did, for instance
+#: ``{"dynamics": {"intruder_lag": 0.0}}`` if the lag became a default.
 ENVS: dict[str, EnvEntry] = {
     "seg_env/VibratoryMixing-v1": EnvEntry("mixing", 1),
     "seg_env/VibratorySeparation-v1": EnvEntry("separation", 1),
@@ -33,6 +35,15 @@ def task_of(env_id: str) -> str:
     if env_id not in ENVS:
         raise ValueError(f"env: got {env_id!r}, expected one of {list(ENV_IDS)}")
     return ENVS[env_id].task
+
+
+def env_kwargs_of(env_id: str) -> dict[str, Any]:
+    """The keyword arguments that build ``env_id``'s env directly (its task and its pins), as
+    ``gym.make`` and ``make_vec`` do: every env made from an id outside Gymnasium (the
+    harness, PPO, the mpc's planner, the sweep) goes through here."""
+    task_of(env_id)  # a ValueError naming the ids
+    entry = ENVS[env_id]
+    return {"task": entry.task, **entry.kwargs}
 
 
 def newest_ids() -> dict[str, str]:

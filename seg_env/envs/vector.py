@@ -59,7 +59,8 @@ class VibratoryBedVectorEnv(TaskAttributes, VectorEnv):
     def __init__(self, num_envs: int = 1, max_episode_steps: int | str | None = "task",
                  scenario: Any = None, task: str = "mixing", obs: str = "features",
                  action: str = "continuous", render_mode: str | None = None,
-                 bank_size: int = 16, **task_kwargs: Any) -> None:  # fmt: skip
+                 bank_size: int = 16, dynamics: dict[str, Any] | None = None,
+                 profile: dict[str, Any] | None = None, **task_kwargs: Any) -> None:  # fmt: skip
         if isinstance(num_envs, bool) or not isinstance(num_envs, int) or num_envs < 1:
             raise ValueError(f"num_envs: got {num_envs!r}, expected a positive integer")
         if (
@@ -80,7 +81,7 @@ class VibratoryBedVectorEnv(TaskAttributes, VectorEnv):
             raise ValueError(f"keyword arguments: got {sorted(unknown)}, expected some of "
                              f"{TASK_KWARGS}")  # fmt: skip
         self.beds = build_beds(num_envs, scenario, task, obs, action, render_mode,
-                               self.metadata["render_modes"], bank_size,
+                               self.metadata["render_modes"], bank_size, dynamics, profile,
                                **task_kwargs)  # fmt: skip
         self.num_envs = num_envs
         if max_episode_steps == "task":

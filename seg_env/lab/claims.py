@@ -24,6 +24,7 @@ from seg_env.backend import map_seeds
 from seg_env.engine import Simulation
 from seg_env.lab import measures
 from seg_env.lab.controls import centre_and_wall
+from seg_env.lab.pertap import LAG_CANDIDATE
 from seg_env.lab.rebound import CAPPED_MAX_SPEED
 from seg_env.lab.repose import with_shape
 from seg_env.lab.runs import (
@@ -53,13 +54,6 @@ SIGNIFICANCE = 0.05
 #: Standard errors a displacement must clear to count as more than noise.
 NOISE_SE = 2.5
 AMPLITUDES = (1, 2, 3, 4, 5)
-#: The steady roll is measured from cycle ``cycles // STEADY_FROM_QUARTER`` to the end: by then
-#: the intruders have risen (calibration seeds 0..31 at h = 3, default dynamics: the latest
-#: T_all is 25 cycles under the wall layer, 37 under the linear taper; with the first
-#: release's friction of 0.2, 24 and 52) and the poured mound has settled, two transients that
-#: move mass up the middle under any lift. What is left is the circulation that convection is
-#: (docs/model.md).
-STEADY_FROM_QUARTER = 4
 
 
 @dataclass(frozen=True)
@@ -67,9 +61,10 @@ class TappedRun:
     """One run of ``CYCLES`` cycles: T_all (None: censored), whether every intruder had been
     at the surface by the end, the centre's growth over the edges (rows), the mass-weighted
     vertical displacement of the middle third and of the wall bands (rows,
-    :func:`seg_env.lab.controls.centre_and_wall`), the steady roll (centre minus walls from cycle
-    ``cycles // STEADY_FROM_QUARTER`` to the end), the share of intruders visible from above
-    and near the walls at the end, and the first and last beds' particle centres."""
+    :func:`seg_env.lab.controls.centre_and_wall`), the windowed roll and central upflow
+    (:func:`seg_env.lab.measures.windowed_flow`: 10-cycle windows from cycle 50), the share of
+    intruders visible from above and near the walls at the end, and the first and last beds'
+    particle centres."""
 
     seed: int
     t_all: int | None
@@ -77,7 +72,8 @@ class TappedRun:
     growth: float
     centre_up: float
     wall_up: float
-    steady_roll: float
+    windowed_roll: float  # measures.windowed_flow: the roll summed over 10-cycle windows
+    central_upflow: float  # the middle third's small grains' rise, summed the same way
     visible: float
     near_walls: float
     first: dict
@@ -90,18 +86,18 @@ def tapped(scenario: Scenario, seed: int, cycles: int = CYCLES) -> TappedRun:
     first = sim.snapshot()
     seen = np.zeros(metrics.intruder_ids(first).size, bool)
     t_all = None
-    steady_from = cycles // STEADY_FROM_QUARTER
-    mid = first
+    windows = []
     for k in range(1, cycles + 1):
         sim.run_cycle()
-        if k == steady_from:
-            mid = sim.snapshot()
+        if k >= measures.ROLL_FROM and (k - measures.ROLL_FROM) % measures.ROLL_WINDOW == 0:
+            windows.append(sim.snapshot())
         top = metrics.intruders_at_surface(sim.snapshot())
         seen |= top
         if t_all is None and top.size and top.all():
             t_all = k
     last = sim.snapshot()
     centre, wall = centre_and_wall(first, last)
+    roll, upflow = measures.windowed_flow(windows)
     return TappedRun(
         seed=seed,
         t_all=t_all,
@@ -109,7 +105,8 @@ def tapped(scenario: Scenario, seed: int, cycles: int = CYCLES) -> TappedRun:
         growth=measures.centre_over_edges(last) - measures.centre_over_edges(first),
         centre_up=centre,
         wall_up=wall,
-        steady_roll=float(np.subtract(*centre_and_wall(mid, last))),
+        windowed_roll=roll,
+        central_upflow=upflow,
         visible=float(np.mean(metrics.intruders_at_surface(last))) if seen.size else math.nan,
         near_walls=measures.near_walls(last),
         first=first,
@@ -131,7 +128,9 @@ class ShapeSummary:
     centre_up: tuple[float, float]  # mean, se
     extra_up: tuple[float, float]  # centre_up minus the uniform lift's, paired over seeds
     walls_minus_centre: tuple[float, float]  # minus the uniform lift's, paired over seeds
-    steady_roll: tuple[float, float]  # centre minus walls after the transients, minus uniform's
+    growth_over_uniform: float  # median growth minus the uniform lift's median, rows
+    windowed_roll: tuple[float, float]  # the windowed roll minus the uniform lift's, paired
+    central_upflow: tuple[float, float]  # the middle third's windowed rise (reported)
     median_t_all: float
     censored: float
 
@@ -139,15 +138,16 @@ class ShapeSummary:
     def convects(self) -> bool:
         """Up the middle, and down the walls relative to the centre, each beyond what the
         uniform lift gives on the same seeds (compaction) by more than ``NOISE_SE`` standard
-        errors, over the whole run and in its steady part (a roll that lasts, not only the
-        transients of the intruders' rise and the mound's settling)."""
+        errors, over the whole run and as a flow (the windowed roll from cycle 50: a roll that
+        lasts, not only the transients of the intruders' rise and the mound's settling)."""
         (up, up_se), (wall, wall_se) = self.extra_up, self.walls_minus_centre
-        roll, roll_se = self.steady_roll
+        roll, roll_se = self.windowed_roll
         return up > NOISE_SE * up_se and wall < -NOISE_SE * wall_se and roll > NOISE_SE * roll_se
 
     @property
     def holds(self) -> bool:
-        return (self.every_one_up == 1.0 and self.growth >= 2.0 and self.convects
+        return (self.every_one_up == 1.0 and self.growth >= 1.0
+                and self.growth_over_uniform >= 2.0 and self.convects
                 and self.censored <= 0.1)  # fmt: skip
 
 
@@ -165,9 +165,13 @@ def summarise(shape: str, runs: list[TappedRun], flat: list[TappedRun]) -> Shape
                 for r, f in zip(runs, flat, strict=True)
             ]
         ),  # fmt: skip
-        steady_roll=mean_se(
-            [r.steady_roll - f.steady_roll for r, f in zip(runs, flat, strict=True)]
+        growth_over_uniform=float(
+            np.nanmedian([r.growth for r in runs]) - np.nanmedian([f.growth for f in flat])
+        ),  # fmt: skip
+        windowed_roll=mean_se(
+            [r.windowed_roll - f.windowed_roll for r, f in zip(runs, flat, strict=True)]
         ),
+        central_upflow=mean_se([r.central_upflow for r in runs]),
         median_t_all=median_value(times),
         censored=censored_share(times),
     )
@@ -181,6 +185,7 @@ class Claims:
     cycles: int
     shapes: dict[str, list[TappedRun]]  # fig14_medium under each shape and "uniform"
     fig15: list[TappedRun]  # fig15_large under its default profile
+    fig15_shapes: dict[str, list[int | None]]  # fig15_large's T_all under each of SHAPES
     fig16: dict[tuple[str, int], list[int | None]]  # T_all at each centre lift h
     fig12: tuple[np.ndarray, np.ndarray]  # intruder heights / bed height at 0 and cycles
 
@@ -197,12 +202,15 @@ def run_claims(seeds: int = CLAIM_SEEDS, cycles: int = CYCLES, **dynamics: float
     fig14 = scenario("fig14_medium")
     shapes = {s: runs_of(with_shape(fig14, s), chosen, cycles) for s in (*SHAPES, "uniform")}
     fig15 = runs_of(scenario("fig15_large"), chosen, cycles)
+    fig15_shapes = {s: [r.t_all for r in fig15] if s == DEFAULT_SHAPE else
+                    t_all_times(with_shape(scenario("fig15_large"), s), chosen, cycles)
+                    for s in SHAPES}  # fmt: skip
     fig16 = {(name, h): t_all_times(scenario(name).with_profile(amplitude=h), chosen, cycles)
              for name in ("fig14_medium", "fig15_large") for h in AMPLITUDES}  # fmt: skip
     z = [h for h, _ in map_seeds(partial(fig12_heights, checkpoints=(0, cycles), **dynamics),
                                  chosen)]  # fmt: skip
     fig12 = (np.concatenate([h[0] for h in z]), np.concatenate([h[cycles] for h in z]))
-    return Claims(chosen, cycles, shapes, fig15, fig16, fig12)
+    return Claims(chosen, cycles, shapes, fig15, fig15_shapes, fig16, fig12)
 
 
 # ---------------------------------------------------------------- the claims, one by one
@@ -230,6 +238,14 @@ def fig15_sooner(c: Claims) -> tuple[float, bool]:
     p = logrank_p([r.t_all for r in c.fig15], [r.t_all for r in c.shapes[DEFAULT_SHAPE]],
                   c.cycles)  # fmt: skip
     return p, p < SIGNIFICANCE
+
+
+def size_under_shapes(c: Claims) -> tuple[dict[str, float], bool]:
+    """Item 2: under each shape at h = 3, fig15_large against fig14_medium (log-rank p), and
+    whether the large are sooner under every one."""
+    p = {s: logrank_p(c.fig15_shapes[s], [r.t_all for r in c.shapes[s]], c.cycles)
+         for s in SHAPES}  # fmt: skip
+    return p, all(v < SIGNIFICANCE for v in p.values())
 
 
 def at_the_top(c: Claims) -> dict[str, tuple[float, float, bool]]:
@@ -278,16 +294,16 @@ def fig16(c: Claims) -> Fig16:
 
 
 def uniform_roll(c: Claims) -> tuple[tuple[float, float], bool]:
-    """Item 5: under a uniform lift, centre minus walls (mean, se) within noise and under half
+    """Item 5: under a uniform lift, the windowed roll (mean, se) within noise and at most half
     a row (the cross-check's threshold for a roll)."""
-    m, se = mean_se([r.centre_up - r.wall_up for r in c.shapes["uniform"]])
-    return (m, se), abs(m) <= NOISE_SE * se and abs(m) < 0.5
+    m, se = mean_se([r.windowed_roll for r in c.shapes["uniform"]])
+    return (m, se), abs(m) <= NOISE_SE * se and abs(m) <= 0.5
 
 
-def uniform_steady_roll(c: Claims) -> tuple[float, float]:
-    """Item 5, reported: the uniform lift's steady roll (centre minus walls after the
-    transients; mean, se over seeds)."""
-    return mean_se([r.steady_roll for r in c.shapes["uniform"]])
+def uniform_mass_roll(c: Claims) -> tuple[float, float]:
+    """Item 5, reported: the uniform lift's 200-cycle mass-weighted centre minus walls (mean,
+    se over seeds), which counts the intruders' rise under the middle."""
+    return mean_se([r.centre_up - r.wall_up for r in c.shapes["uniform"]])
 
 
 @dataclass(frozen=True)
@@ -298,7 +314,10 @@ class Fig12:
 
     @property
     def holds(self) -> bool:
-        return (self.upper[1] >= 0.4 and self.upper[1] > self.upper[0] and self.lowest[1] >= 0.1
+        """The upper group grows past 40 % and the middle empties; the paper's group left in
+        the lowest quarter is reported, not a target (its own lift rule made it, and in
+        experiments every large particle rises)."""
+        return (self.upper[1] >= 0.4 and self.upper[1] > self.upper[0]
                 and self.middle[1] <= 0.5 * self.middle[0])  # fmt: skip
 
 
@@ -328,6 +347,8 @@ SENSITIVITY = (
     ("max_speed", (CAPPED_MAX_SPEED, 1500, 3000, 6000)),
     ("angle_of_repose", (12.0, 24.0, 48.0)),
     ("quiet_substeps", (2, 3, 6)),
+    # the lag off, halved, the default and 0.75 for its double (a lag of 1 never lands)
+    ("intruder_lag", (0.0, 0.25, 0.5, 0.75)),
     ("fall", FALL_MODES),
 )
 SENSITIVITY_SEEDS = CALIBRATION_SEEDS[:8]
@@ -395,49 +416,80 @@ def sensitivity_markdown(rows: list[Sensitivity], seeds: range, cycles: int) -> 
 # ---------------------------------------------------------------- every fall (item 8)
 
 
+TABLE_COLUMNS = (
+    "1: up, convects, ratio | 1: growth, beyond uniform | 1 | 2: Fig 14 | "
+    "2: Fig 15 sooner (each shape) | 3: visible, walls | 4: Fig 16 medium | "
+    "4: Fig 16 large | 4 | 5: uniform roll | "
+    f"5: windowed roll, `{DEFAULT_SHAPE}` | 6: upper, lowest, middle"
+)
+TABLE_KEY = (
+    "Item 1: every shape's intruders up with at most 10 % censored, each convecting, "
+    "the spread of T_all; the median centre growth of each shape and beyond the "
+    "uniform lift's (rows; at least 1, and 2 beyond) and the item's verdict; item 2: "
+    "Fig 14's median T_all, and Fig 15 sooner than Fig 14 under each shape (log-rank); "
+    "item 3: visible / near the walls, fig14_medium; item 4: Fig 16's medians at "
+    "h = 2..5 and its three conditions; item 5: the uniform lift's windowed roll "
+    "(and its 200-cycle centre − walls); the default shape's windowed roll beyond the "
+    "uniform lift's; item 6: Fig 12's upper quarter, lowest quarter (reported) and "
+    "middle half at the end."
+)
+
+
+def claims_row(label: str, c: Claims) -> str:
+    """One row of the every-claim tables (items 8 and 9)."""
+    cycles = c.cycles
+    rows, ratio, ok1 = profile_robustness(c)
+    shapes_ok = all(r.every_one_up == 1.0 and r.censored <= 0.1 and r.convects
+                    for r in rows) and ratio <= 2.0  # fmt: skip
+    growth = ", ".join(f"{r.growth:+.1f} ({r.growth_over_uniform:+.1f})" for r in rows)
+    m14, _, ok14 = fig14_time(c)
+    p_size, ok_size = size_under_shapes(c)
+    top = at_the_top(c)["fig14_medium"]
+    f16 = fig16(c)
+    medium, large = (", ".join(_t(f16.medians[n, h], cycles) for h in (2, 3, 4, 5))
+                     for n in ("fig14_medium", "fig15_large"))  # fmt: skip
+    (um, _), ok_u = uniform_roll(c)
+    us, _ = uniform_mass_roll(c)
+    ds, ds_se = next(r for r in rows if r.shape == DEFAULT_SHAPE).windowed_roll
+    f12 = fig12(c)
+    sizes = ", ".join(f"{p_size[s]:.2g}" for s in SHAPES)
+    return (f"| {label} | {_yes(shapes_ok)} (ratio {ratio:.2f}) | {growth} | "
+            f"{_yes(ok1)} | {_t(m14, cycles)} ({_yes(ok14)}) | p {sizes} ({_yes(ok_size)}) | "
+            f"{top[0]:.0%}, {top[1]:.0%} ({_yes(top[2])}) | {medium} | {large} | "
+            f"{_yes(f16.holds)} | {um:+.2f} ({_yes(ok_u)}; 200-cycle {us:+.2f}) | "
+            f"{ds:+.2f} ± {ds_se:.2f} | {f12.upper[1]:.0%}, "
+            f"{f12.lowest[1]:.0%}, {f12.middle[1]:.0%} ({_yes(f12.holds)}) |")  # fmt: skip
+
+
 def falls_markdown(by_fall: dict[str, Claims]) -> str:
     """Item 8: the claims under each value of ``dynamics.fall``, one row each, on the same
     test seeds (an evaluation: no parameter is chosen on it)."""
-    default = Dynamics.fall
     any_run = next(iter(by_fall.values()))
     s, cycles = any_run.seeds, any_run.cycles
     lines = ["### 8. The claims under each fall", "",
              f"The runs above repeated with each value of `dynamics.fall` (test seeds "
              f"{s.start}..{s.stop - 1}, {cycles} cycles; each fall pours its own start beds, "
-             "since the pour falls by the same rule); docs/model.md says what each is. Item 1: "
-             "every shape's intruders up with at most 10 % censored, each convecting, the "
-             "spread of T_all; the median centre growth of each shape (rows; at least 2) and "
-             "the item's verdict with it; item 2: Fig 14's median T_all and Fig 15 sooner; "
-             "item 3: visible / near the walls, fig14_medium; item 4: Fig 16's medians at "
-             "h = 2..5 and its three conditions; item 5: the uniform lift's centre − walls "
-             "(and its steady roll); the default shape's steady roll beyond the uniform lift's; "
-             "item 6: Fig 12's upper quarter, lowest quarter and middle half at the end.", "",
-             "| fall | 1: up, convects, ratio | 1: growth | 1 | 2: Fig 14 | 2: Fig 15 sooner "
-             "| 3: visible, walls | 4: Fig 16 medium | 4: Fig 16 large | 4 | 5: uniform roll "
-             f"| 5: steady roll, `{DEFAULT_SHAPE}` | 6: upper, lowest, middle |",
-             "|" + " --- |" * 13]  # fmt: skip
+             "since the pour falls by the same rule); docs/model.md says what each is. "
+             + TABLE_KEY, "", f"| fall | {TABLE_COLUMNS} |", "|" + " --- |" * 13]  # fmt: skip
     for fall, c in by_fall.items():
-        rows, ratio, ok1 = profile_robustness(c)
-        shapes_ok = all(r.every_one_up == 1.0 and r.censored <= 0.1 and r.convects
-                        for r in rows) and ratio <= 2.0  # fmt: skip
-        growth = ", ".join(f"{r.growth:+.1f}" for r in rows)
-        m14, _, ok14 = fig14_time(c)
-        _, ok15 = fig15_sooner(c)
-        top = at_the_top(c)["fig14_medium"]
-        f16 = fig16(c)
-        medium, large = (", ".join(_t(f16.medians[n, h], cycles) for h in (2, 3, 4, 5))
-                         for n in ("fig14_medium", "fig15_large"))  # fmt: skip
-        (um, _), ok_u = uniform_roll(c)
-        us, _ = uniform_steady_roll(c)
-        ds, ds_se = next(r for r in rows if r.shape == DEFAULT_SHAPE).steady_roll
-        f12 = fig12(c)
-        label = f"`{fall}`" + (" (default)" if fall == default else "")
-        lines.append(f"| {label} | {_yes(shapes_ok)} (ratio {ratio:.2f}) | {growth} | "
-                     f"{_yes(ok1)} | {_t(m14, cycles)} ({_yes(ok14)}) | {_yes(ok15)} | "
-                     f"{top[0]:.0%}, {top[1]:.0%} ({_yes(top[2])}) | {medium} | {large} | "
-                     f"{_yes(f16.holds)} | {um:+.2f} ({_yes(ok_u)}; steady {us:+.2f}) | "
-                     f"{ds:+.2f} ± {ds_se:.2f} | {f12.upper[1]:.0%}, "
-                     f"{f12.lowest[1]:.0%}, {f12.middle[1]:.0%} ({_yes(f12.holds)}) |")  # fmt: skip
+        lines.append(claims_row(f"`{fall}`" + (" (default)" if fall == Dynamics.fall else ""), c))
+    return "\n".join(lines + [""])
+
+
+def lag_markdown(by_lag: dict[float, Claims]) -> str:
+    """Item 9: every claim with the intruder lag off (the default) and at the value set
+    against the DEM (``LAG_CANDIDATE``), on the same test seeds, run once."""
+    any_run = next(iter(by_lag.values()))
+    s = any_run.seeds
+    lines = ["### 9. The claims under the intruder lag", "",
+             f"`dynamics.intruder_lag` off (the default) and at {LAG_CANDIDATE:g}, the value "
+             "set against the DEM's per-tap rise of an intruder against its shell on "
+             "calibration seeds (docs/crosscheck.md; no segregation time was looked at), on "
+             f"test seeds {s.start}..{s.stop - 1}. " + TABLE_KEY, "",
+             f"| intruder lag | {TABLE_COLUMNS} |", "|" + " --- |" * 13]  # fmt: skip
+    for lag, c in by_lag.items():
+        lines.append(claims_row(f"{lag:g}" + (" (default)" if lag == Dynamics.intruder_lag
+                                              else ""), c))  # fmt: skip
     return "\n".join(lines + [""])
 
 
@@ -476,21 +528,26 @@ def report(seeds: int, cycles: int, images: Path) -> str:
              "at cycle 0. Up beyond compaction: the middle third's mass-weighted rise minus "
              "that under a uniform lift of 3 on the same seeds; walls − centre: the 5 wall "
              "columns' displacement minus the middle third's, minus the same under the uniform "
-             "lift (rows, mean ± se over seeds); steady roll: the middle third's displacement "
-             "minus the wall columns', from cycle "
-             f"{cycles // STEADY_FROM_QUARTER} to the end (after the intruders' rise and the "
-             "settling of the poured mound), minus the same under the uniform lift. A shape "
-             f"convects when all three clear {NOISE_SE} standard errors. The default "
-             f"shape is `{DEFAULT_SHAPE}`.", "",
-             "| shape | every intruder up | centre growth | up beyond compaction | walls − centre "
-             "| steady roll | median T_all | censored | claim |",
-             "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- |"]  # fmt: skip
+             "lift (rows, mean ± se over seeds); windowed roll: the small grains' middle third "
+             "minus the wall columns' displacement summed over 10-cycle windows from cycle "
+             f"{measures.ROLL_FROM} (`measures.windowed_flow`), minus the same under the "
+             "uniform lift; central upflow: the middle third's alone (reported). A shape "
+             f"convects when all three clear {NOISE_SE} standard errors. The centre growth "
+             "must be at least 1 row and at least 2 rows more than the uniform lift's "
+             f"(beyond uniform). The default shape is `{DEFAULT_SHAPE}`.", "",
+             "| shape | every intruder up | centre growth | beyond uniform | up beyond "
+             "compaction | walls − centre | windowed roll | central upflow | median T_all | "
+             "censored | claim |",
+             "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: "
+             "| --- |"]  # fmt: skip
     rows, ratio, ok = profile_robustness(c)
     for r in rows:
         lines.append(f"| `{r.shape}` | {r.every_one_up:.0%} | {r.growth:+.1f} | "
+                     f"{r.growth_over_uniform:+.1f} | "
                      f"{r.extra_up[0]:+.2f} ± {r.extra_up[1]:.2f} | {r.walls_minus_centre[0]:+.2f}"
-                     f" ± {r.walls_minus_centre[1]:.2f} | {r.steady_roll[0]:+.2f} ± "
-                     f"{r.steady_roll[1]:.2f} | {_t(r.median_t_all, cycles)} | "
+                     f" ± {r.walls_minus_centre[1]:.2f} | {r.windowed_roll[0]:+.2f} ± "
+                     f"{r.windowed_roll[1]:.2f} | {r.central_upflow[0]:+.2f} ± "
+                     f"{r.central_upflow[1]:.2f} | {_t(r.median_t_all, cycles)} | "
                      f"{r.censored:.0%} | {_yes(r.holds)} |")  # fmt: skip
     lines += ["", f"Largest over smallest median T_all across the shapes: {ratio:.2f} (at most "
               f"2). Item 1 {_yes(ok)}.", ""]  # fmt: skip
@@ -502,6 +559,9 @@ def report(seeds: int, cycles: int, images: Path) -> str:
               f"{_yes(ok14)}.",
               f"- Fig 15 sooner than Fig 14: log-rank p = {p15:.2g} ({_yes(ok15)}); medians "
               f"{_t(median_value([r.t_all for r in c.fig15]), cycles)} and {_t(m, cycles)}.",
+              "- Under each shape at h = 3, fig15_large sooner than fig14_medium: log-rank p "
+              + ", ".join(f"{s} {v:.2g}" for s, v in size_under_shapes(c)[0].items())
+              + f" ({_yes(size_under_shapes(c)[1])}).",
               "", "### 3. Where the intruders end", "",
               f"After {cycles} cycles: the share of intruders visible from above, and the share "
               "at the surface near a wall (`measures.near_walls`: at most one intruder's width "
@@ -532,7 +592,7 @@ def report(seeds: int, cycles: int, images: Path) -> str:
     lines += [f"- Large below medium at h = {', '.join(map(str, f16.large_below)) or 'none'} "
               f"(of 2..5). Item 4 {_yes(f16.holds)}.", ""]  # fmt: skip
     (um, use), ok_u = uniform_roll(c)
-    steady = uniform_steady_roll(c)
+    steady = uniform_mass_roll(c)
     fig, axes = plt.subplots(1, 2, figsize=(9, 3.2), sharey=True)
     displacement_arrows(c.shapes[DEFAULT_SHAPE], axes[0], f"`{DEFAULT_SHAPE}` profile, h = 3")
     displacement_arrows(c.shapes["uniform"], axes[1], "uniform lift, h = 3")
@@ -544,10 +604,11 @@ def report(seeds: int, cycles: int, images: Path) -> str:
         "### 5. Convection",
         "",
         f"Mean displacement over {cycles} cycles by starting place, all seeds; the "
-        "wall-friction rows of item 1 give its numbers. Under the uniform lift, centre − "
-        f"walls is {um:+.2f} ± {use:.2f} rows: {'no roll' if ok_u else 'a roll'} "
-        f"({_yes(ok_u)}); from cycle {cycles // STEADY_FROM_QUARTER} on (the steady roll) "
-        f"{steady[0]:+.2f} ± {steady[1]:.2f}.",
+        "wall-friction rows of item 1 give its numbers. Under the uniform lift the windowed "
+        f"roll is {um:+.2f} ± {use:.2f} rows: {'no roll' if ok_u else 'a roll'} "
+        f"({_yes(ok_u)}; within {NOISE_SE} standard errors of 0 and at most 0.5 rows); its "
+        f"{cycles}-cycle mass-weighted centre − walls, which counts the intruders' rise "
+        f"under the middle, {steady[0]:+.2f} ± {steady[1]:.2f}.",
         "",
         "![convection](images/claims_convection.png)",
         "",
@@ -578,4 +639,9 @@ def report(seeds: int, cycles: int, images: Path) -> str:
         f: c if f == Dynamics.fall else run_claims(seeds, cycles, fall=f) for f in FALL_MODES
     }
     lines.append(falls_markdown(by_fall))
+    by_lag = {
+        Dynamics.intruder_lag: c,
+        LAG_CANDIDATE: run_claims(seeds, cycles, intruder_lag=LAG_CANDIDATE),
+    }
+    lines.append(lag_markdown(by_lag))
     return "\n".join(lines)

@@ -31,11 +31,11 @@ from seg_env.lab import measures
 from seg_env.scenario import Scenario, load_scenario
 
 WALL_COLUMNS = 5  # the wall band of the tracers
-CONTROL_SCENARIOS = ("fig14_medium", "pile_small")
+CONTROL_SCENARIOS = ("fig14_medium", "fig15_large", "pile_small")
 CONTROL_AMPLITUDES = (1, 2, 3, 4, 5)
 CONTROL_CYCLES = 100
 #: test seeds per scenario (the first N of ``seg_env.lab.seeds.TEST_SEEDS``; at least 16)
-CONTROL_SEEDS = {"fig14_medium": 32, "pile_small": 16}
+CONTROL_SEEDS = {"fig14_medium": 32, "fig15_large": 32, "pile_small": 16}
 
 
 @dataclass(frozen=True)
@@ -49,6 +49,7 @@ class ControlRun:
     left_minus_right: float
     intruder_split: float
     poured_left_minus_right: float
+    windowed_roll: float  # measures.windowed_flow over the windows from cycle 50 to the end
 
 
 def centre_and_wall(before: dict, after: dict) -> tuple[float, float]:
@@ -68,7 +69,12 @@ def control_run(scenario: Scenario | str, amplitude: int, seed: int, cycles: int
     sim = Simulation(scenario, seed=seed)
     width = sim.width
     before = sim.snapshot()
-    sim.run(cycles, np.full(width, amplitude, np.int64))
+    lift = np.full(width, amplitude, np.int64)
+    windows = []
+    for k in range(1, cycles + 1):
+        sim.run_cycle(lift)
+        if k >= measures.ROLL_FROM and (k - measures.ROLL_FROM) % measures.ROLL_WINDOW == 0:
+            windows.append(sim.snapshot())
     after = sim.snapshot()
     third = width // 3
     centre, wall = centre_and_wall(before, after)
@@ -90,6 +96,7 @@ def control_run(scenario: Scenario | str, amplitude: int, seed: int, cycles: int
         left_minus_right=left_minus_right(after) - left_minus_right(before),
         intruder_split=split,
         poured_left_minus_right=left_minus_right(before),
+        windowed_roll=measures.windowed_flow(windows)[0],
     )
 
 
@@ -169,9 +176,13 @@ def control_markdown(summaries: list[ControlSummary], cycles: int, seeds: dict) 
              "seed's mean over h = 1..5) and within 2.94 at each h: a family-wise 5 % level "
              "(docs/model.md, Seeds).",
              "",
-             "| scenario | h | heap | centre | wall | drift | left − right | split | poured "
-             "left − right |",
-             "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]  # fmt: skip
+             f"Windowed roll: the small grains' middle third minus the wall columns summed over "
+             f"10-cycle windows from cycle {measures.ROLL_FROM} (`measures.windowed_flow`; "
+             "target: within 2.5 standard errors of 0 and at most 0.5 rows).",
+             "",
+             "| scenario | h | heap | centre | wall | windowed roll | drift | left − right | "
+             "split | poured left − right |",
+             "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]  # fmt: skip
 
     def cell(m: float, e: float, unit: str = "") -> str:
         return "—" if math.isnan(m) else f"{m:+.2f} ± {e:.2f}{unit}"
@@ -180,7 +191,7 @@ def control_markdown(summaries: list[ControlSummary], cycles: int, seeds: dict) 
         m, e = s.mean, s.stderr
         lines.append(f"| `{s.scenario}` | {s.amplitude} | {cell(m.heap, e.heap)} | "
                      f"{cell(m.centre_dz, e.centre_dz)} | {cell(m.wall_dz, e.wall_dz)} | "
-                     f"{cell(m.drift, e.drift)} | "
+                     f"{cell(m.windowed_roll, e.windowed_roll)} | {cell(m.drift, e.drift)} | "
                      f"{cell(m.left_minus_right, e.left_minus_right)} | "
                      f"{cell(m.intruder_split, e.intruder_split)} | "
                      f"{cell(m.poured_left_minus_right, e.poured_left_minus_right)} |")  # fmt: skip

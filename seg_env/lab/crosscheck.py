@@ -33,7 +33,7 @@ from seg_env.lab.stats import (
 )
 from seg_env.scenario import FALL_MODES, Scenario, load_scenario
 
-FIGURES = ("fig12", "fig14", "fig15", "fig16", "diffusion", "rebound")
+FIGURES = ("fig12", "fig14", "fig15", "fig16", "diffusion", "rebound", "profile", "rise", "trend")
 MODELS = ("ca", "dem")
 AMPLITUDES = (1, 2, 3, 4, 5)
 #: bins of the convection picture: columns and rows of the container per arrow
@@ -542,6 +542,9 @@ def crosscheck(figures: list[str], seeds: int, cycles: int, out: Path,
             specs += heap_specs(name, chosen, cycles)
     if "fig12" in figures:
         specs += fig12_specs(chosen, cycles)
+    trend_seeds = first_test_seeds(max(seeds, TREND_SEEDS))
+    if "trend" in figures:
+        specs += trend_specs(trend_seeds)
     t0 = time.perf_counter()
     results = run_all(list(dict.fromkeys(specs)), on)
     which = "all" if list(figures) == list(FIGURES) else " ".join(figures)
@@ -576,9 +579,92 @@ def crosscheck(figures: list[str], seeds: int, cycles: int, out: Path,
         from seg_env.lab.rebound import REBOUND_SEEDS, rebound_section
 
         done(rebound_section(first_test_seeds(max(seeds, REBOUND_SEEDS))))
+    if "profile" in figures:
+        from seg_env.lab.pertap import LAG_CANDIDATE, profile_section
+
+        done(profile_section(images, after=LAG_CANDIDATE))
+    if "rise" in figures:
+        from seg_env.lab.pertap import rise_section
+
+        done(rise_section())
+    if "trend" in figures:
+        done(trend_section(results, trend_seeds))
     bar.close()
     parts.append(timing_section())
     out.mkdir(parents=True, exist_ok=True)
     path = out / "crosscheck.md"
     path.write_text("\n".join(parts))
     return path
+
+
+#: The DEM's trend with driving: fig15_large at two lifts, long runs (a report, not a target).
+TREND_SCENARIO = "fig15_large"
+TREND_LIFTS = (3, 5)
+TREND_CYCLES = 1000
+TREND_SEEDS = 8
+
+
+def km_median(times: list[int | None], cap: int) -> float:
+    """The Kaplan-Meier median of T_all (``scipy.stats.ecdf`` on censored data: None is
+    censored at ``cap``); inf when the survival curve stays above one half."""
+    from scipy.stats import CensoredData, ecdf
+
+    done = [t for t in times if t is not None]
+    if not done:
+        return math.inf
+    data = CensoredData(uncensored=done, right=[cap] * (len(times) - len(done)))
+    sf = ecdf(data).sf
+    below = np.flatnonzero(sf.probabilities <= 0.5)
+    return float(sf.quantiles[below[0]]) if below.size else math.inf
+
+
+def km_interval(times: list[int | None], cap: int, boot: int = 2000,
+                seed: int = 0) -> tuple[float, float]:  # fmt: skip
+    """A 95 % bootstrap interval of :func:`km_median` over the runs."""
+    rng = np.random.default_rng(seed)
+    picks = rng.integers(0, len(times), (boot, len(times)))
+    values = np.array([km_median([times[i] for i in pick], cap) for pick in picks])
+    lo, hi = np.percentile(values, [2.5, 97.5])
+    return float(lo), float(hi)
+
+
+def trend_specs(seeds: range) -> list[RunSpec]:
+    return [RunSpec(m, TREND_SCENARIO, h, True, s, TREND_CYCLES, True) for m in MODELS
+            for h in TREND_LIFTS for s in seeds]  # fmt: skip
+
+
+def trend_section(results: dict, seeds: range) -> str:
+    """Kaplan-Meier medians of T_all at each lift in both models, with bootstrap intervals;
+    the slope of log T_all against log h where both medians exist."""
+    cap = TREND_CYCLES
+    lines = ["## The trend with driving, in dimensionless form", "",
+             f"`{TREND_SCENARIO}` at h = {', '.join(map(str, TREND_LIFTS))}, up to {cap} "
+             f"cycles, test seeds {seeds.start}..{seeds.stop - 1}: the Kaplan-Meier median "
+             "T_all (scipy's `ecdf` on censored times) with a 95 % bootstrap interval over "
+             f"seeds; where more than half the runs are censored, the bound (\"> {cap}\"). "
+             "The slope of log T_all against log h is given where both medians exist. The "
+             "times are each model's own (the DEM's tap is not the CA's cycle); only the "
+             "slope compares. A report, not a target.", "",
+             "| model | " + " | ".join(f"h = {h}: median [95 % CI], censored"
+                                      for h in TREND_LIFTS) + " | slope |",
+             "| --- |" + " --- |" * (len(TREND_LIFTS) + 1)]  # fmt: skip
+    for m in MODELS:
+        cells, medians = [], []
+        for h in TREND_LIFTS:
+            times = [results[RunSpec(m, TREND_SCENARIO, h, True, s, cap, True)].t_all
+                     for s in seeds]  # fmt: skip
+            med = km_median(times, cap)
+            lo, hi = km_interval(times, cap)
+            medians.append(med)
+            censored = sum(t is None for t in times)
+            shown = f"> {cap}" if not math.isfinite(med) else f"{med:g}"
+            ci = ", ".join("> " + str(cap) if not math.isfinite(v) else f"{v:g}"
+                           for v in (lo, hi))  # fmt: skip
+            cells.append(f"{shown} [{ci}], {censored} of {len(times)}")
+        if all(math.isfinite(v) for v in medians):
+            slope = math.log(medians[1] / medians[0]) / math.log(TREND_LIFTS[1] / TREND_LIFTS[0])
+            slope_text = f"{slope:+.2f}"
+        else:
+            slope_text = "—"
+        lines.append(f"| {m.upper()} | " + " | ".join(cells) + f" | {slope_text} |")
+    return "\n".join(lines + [""])

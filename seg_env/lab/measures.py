@@ -76,6 +76,7 @@ def band_displacement(
     after: Mapping[str, Any],
     bands: Sequence[tuple[int, int]],
     by_mass: bool = True,
+    species: int | None = None,
 ) -> np.ndarray:
     """Mean vertical displacement, in rows, from ``before`` to ``after`` (two snapshots of
     one run) of the particles whose centre started in each band of inner columns.
@@ -84,13 +85,16 @@ def band_displacement(
     wall). ``by_mass`` weights each particle by its cells, so the band's value is the
     displacement of its centre of mass: an intruder rising through small grains, which sink
     around it, moves no mass. A convection roll does: up in the middle, down by the walls.
-    NaN for a band that started empty. Shape ``(len(bands),)`` float64.
+    NaN for a band that started empty. ``species``: count only the particles of that species.
+    Shape ``(len(bands),)`` float64.
     """
     c0 = np.asarray(before["particle_centre"])
     c1 = np.asarray(after["particle_centre"])
     if c0.shape != c1.shape:
         raise ValueError(f"after: got {c1.shape[0]} particles, expected {c0.shape[0]} (before)")
     placed = (c0[:, 0] >= 0) & (c1[:, 0] >= 0)
+    if species is not None:  # only the particles of one species
+        placed &= np.asarray(before["particle_species"]) == species
     col = c0[:, 1] - 1
     weight = particle_cells(before).astype(np.float64) if by_mass else np.ones(len(c0))
     dz = (c1[:, 0] - c0[:, 0]).astype(np.float64)
@@ -257,3 +261,37 @@ def two_groups(z: np.ndarray) -> bool:
     gap = float(np.mean((z >= 0.2) & (z < 0.5)))
     upper = float(np.mean(z >= 0.5))
     return bottom >= 0.05 and upper >= 0.5 and gap / 0.3 < 0.5 * bottom / 0.2
+
+
+#: The windowed roll: consecutive windows of ``ROLL_WINDOW`` cycles from cycle ``ROLL_FROM``.
+ROLL_FROM = 50
+ROLL_WINDOW = 10
+#: Columns by each wall whose small grains make the walls' side of the roll.
+ROLL_WALL_COLUMNS = 5  # as the controls' wall band (seg_env.lab.controls.WALL_COLUMNS)
+
+
+def windowed_flow(snapshots: Sequence[Mapping[str, Any]],
+                  wall_columns: int = ROLL_WALL_COLUMNS) -> tuple[float, float]:  # fmt: skip
+    """The roll and the central upflow of a run, from its snapshots at the ends of consecutive
+    windows (cycles ``ROLL_FROM``, ``ROLL_FROM + ROLL_WINDOW``, ...): per window, the small
+    grains that start it in the middle third of the columns and those that start it within
+    ``wall_columns`` of either wall, each group's mean vertical displacement over the window;
+    summed over the windows, the middle minus the walls (the windowed roll, rows: up the
+    middle and down the walls is positive) and the middle alone (the central upflow, rows).
+
+    A roll that turns over inside one long window carries a grain up the middle and down a
+    wall again, and the long window's displacement reads nothing or the wrong sign; each short
+    window sees the grains where they are in it. NaN without two snapshots."""
+    if len(snapshots) < 2:
+        return math.nan, math.nan
+    width = np.asarray(snapshots[0]["species"]).shape[1] - 2
+    third = width // 3
+    bands = [(third, width - third), (0, wall_columns), (width - wall_columns, width)]
+    roll = upflow = 0.0
+    for before, after in zip(snapshots[:-1], snapshots[1:], strict=True):
+        middle, left, right = band_displacement(before, after, bands, by_mass=False,
+                                                species=SMALL)  # fmt: skip
+        walls = np.nanmean([left, right]) if np.isfinite([left, right]).any() else math.nan
+        roll += float(middle - walls)
+        upflow += float(middle)
+    return roll, upflow

@@ -52,3 +52,14 @@ def test_only_small_grains_and_no_motion_reads_zero():
     roll, upflow = windowed_flow(rising_intruder)
     assert np.isnan(roll) and np.isnan(upflow)  # no small grain in the middle: no reading
     assert all(np.isnan(v) for v in windowed_flow(still[:1]))
+
+
+def test_the_flow_field_shows_the_loop_up_the_middle_and_down_the_wall():
+    from seg_env.lab.claims import flow_field
+
+    x, y, dx, dy = flow_field(roll_path(), bins=(3, 1))
+    assert dy[1] == 8.0 and dy[0] == -8.0  # middle bin: two windows of +4; wall bin: -4, -4
+    assert np.isnan(dy[2])  # no grain started by the right wall
+    assert dx[1] == -2.0 * (MIDDLE - WALL) and dx[0] == 2.0 * (MIDDLE - WALL)  # across, twice
+    _, _, _, back = flow_field(roll_path(-1), bins=(3, 1))
+    assert back[1] == -8.0 and back[0] == 8.0

@@ -13,14 +13,17 @@ with noise by its standard error over seeds.
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 from functools import partial
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from seg_env import metrics
 from seg_env.backend import map_seeds
+from seg_env.codes import SMALL
 from seg_env.engine import Simulation
 from seg_env.lab import measures
 from seg_env.lab.controls import centre_and_wall
@@ -74,6 +77,7 @@ class TappedRun:
     wall_up: float
     windowed_roll: float  # measures.windowed_flow: the roll summed over 10-cycle windows
     central_upflow: float  # the middle third's small grains' rise, summed the same way
+    flow: tuple  # flow_field of the same windows: (x, y, dx, dy) per bin of starting place
     visible: float
     near_walls: float
     first: dict
@@ -107,11 +111,60 @@ def tapped(scenario: Scenario, seed: int, cycles: int = CYCLES) -> TappedRun:
         wall_up=wall,
         windowed_roll=roll,
         central_upflow=upflow,
+        flow=flow_field(windows),
         visible=float(np.mean(metrics.intruders_at_surface(last))) if seen.size else math.nan,
         near_walls=measures.near_walls(last),
         first=first,
         last=last,
     )
+
+
+#: Bins of the flow picture: columns and rows of the container per arrow.
+FLOW_BINS = (11, 6)
+
+
+def flow_field(windows: list[dict], bins: tuple[int, int] = FLOW_BINS) -> tuple:
+    """The small grains' flow: per bin of where they start each window (bins over the width
+    and the first window's bed height), their mean displacement over that window (columns,
+    rows), summed over the windows; ``(x, y, dx, dy)`` of the bin centres (NaN: a bin no
+    small grain started in, in any window)."""
+    n = bins[0] * bins[1]
+    dx, dy, seen = np.zeros(n), np.zeros(n), np.zeros(n, bool)
+    if len(windows) < 2:
+        return np.full(n, np.nan), np.full(n, np.nan), np.full(n, np.nan), np.full(n, np.nan)
+    width = windows[0]["species"].shape[1]
+    small = np.asarray(windows[0]["particle_species"]) == SMALL
+    height = max(float(np.asarray(windows[0]["particle_centre"])[small, 0].max()) + 1.0, 1.0)
+    for before, after in zip(windows[:-1], windows[1:], strict=True):
+        c0 = np.asarray(before["particle_centre"])[small]
+        c1 = np.asarray(after["particle_centre"])[small]
+        x0, x1 = measures.physical_x(c0), measures.physical_x(c1)
+        bx = np.clip((x0 / width * bins[0]).astype(int), 0, bins[0] - 1)
+        by = np.clip((c0[:, 0] / height * bins[1]).astype(int), 0, bins[1] - 1)
+        k = bx * bins[1] + by
+        count = np.bincount(k, minlength=n)
+        has = count > 0
+        sx = np.bincount(k, weights=x1 - x0, minlength=n)
+        sy = np.bincount(k, weights=(c1[:, 0] - c0[:, 0]).astype(float), minlength=n)
+        dx[has] += sx[has] / count[has]
+        dy[has] += sy[has] / count[has]
+        seen |= has
+    i, j = np.divmod(np.arange(n), bins[1])
+    xs, ys = (i + 0.5) * width / bins[0], (j + 0.5) * height / bins[1]
+    return xs, ys, np.where(seen, dx, np.nan), np.where(seen, dy, np.nan)
+
+
+def flow_arrows(runs: list[TappedRun], ax: Any, title: str) -> None:
+    """The mean of the runs' :func:`flow_field`, as arrows in physical units."""
+    x, y = runs[0].flow[0], runs[0].flow[1]
+    with np.errstate(all="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # bins no grain started in
+        dx = np.nanmean([r.flow[2] for r in runs], axis=0)
+        dy = np.nanmean([r.flow[3] for r in runs], axis=0) * math.sqrt(3) / 2
+    # half length: the sum over the windows is long beside the bins (the text gives the scale)
+    ax.quiver(x, y * math.sqrt(3) / 2, dx, dy, angles="xy", scale_units="xy", scale=2)
+    ax.set_title(title, fontsize=9)
+    ax.set_xlabel("x (cell widths)")
 
 
 def runs_of(scenario: Scenario, seeds: range, cycles: int = CYCLES) -> list[TappedRun]:
@@ -593,13 +646,15 @@ def report(seeds: int, cycles: int, images: Path) -> str:
               f"(of 2..5). Item 4 {_yes(f16.holds)}.", ""]  # fmt: skip
     (um, use), ok_u = uniform_roll(c)
     steady = uniform_mass_roll(c)
-    fig, axes = plt.subplots(1, 2, figsize=(9, 3.2), sharey=True)
-    displacement_arrows(c.shapes[DEFAULT_SHAPE], axes[0], f"`{DEFAULT_SHAPE}` profile, h = 3")
-    displacement_arrows(c.shapes["uniform"], axes[1], "uniform lift, h = 3")
-    axes[0].set_ylabel("height (cell widths)")
-    fig.tight_layout()
-    fig.savefig(images / "claims_convection.png", dpi=100)
-    plt.close(fig)
+    for draw, name, what in ((displacement_arrows, "claims_convection.png", ""),
+                             (flow_arrows, "claims_flow.png", ": the flow")):  # fmt: skip
+        fig, axes = plt.subplots(1, 2, figsize=(9, 3.2), sharey=True)
+        draw(c.shapes[DEFAULT_SHAPE], axes[0], f"`{DEFAULT_SHAPE}` profile, h = 3{what}")
+        draw(c.shapes["uniform"], axes[1], f"uniform lift, h = 3{what}")
+        axes[0].set_ylabel("height (cell widths)")
+        fig.tight_layout()
+        fig.savefig(images / name, dpi=100)
+        plt.close(fig)
     lines += [
         "### 5. Convection",
         "",
@@ -611,6 +666,16 @@ def report(seeds: int, cycles: int, images: Path) -> str:
         f"under the middle, {steady[0]:+.2f} ± {steady[1]:.2f}.",
         "",
         "![convection](images/claims_convection.png)",
+        "",
+        "The same as a flow: the small grains' mean displacement over each 10-cycle window from "
+        f"cycle {measures.ROLL_FROM}, binned by where they start the window, summed over the "
+        "windows and averaged over the seeds (what the windowed roll reads), drawn at half "
+        "length. The net displacement above sees little of a roll that turns over within the "
+        "200 cycles. Under the wall layer the grains rise just inside the layer, at the step "
+        "between the two lifts, and sink at the walls; the middle barely moves (the central "
+        "upflow of item 1).",
+        "",
+        "![flow](images/claims_flow.png)",
         "",
     ]
     f12 = fig12(c)

@@ -143,7 +143,14 @@ def test_run_claims_applies_its_dynamics_to_every_set_of_runs(monkeypatch):
     other = claims.run_claims(seeds=1, cycles=6, fall="synchronous")
     half = len(seen) // 2
     # fig14 under each shape and uniform, fig15, fig15 under the other shapes, Fig 16's runs
-    calls = len(claims.SHAPES) + 1 + 1 + (len(claims.SHAPES) - 1) + 2 * len(claims.AMPLITUDES)
+    calls = (
+        len(claims.SHAPES)
+        + 1
+        + 1
+        + (len(claims.SHAPES) - 1)
+        + 2 * len(claims.AMPLITUDES)
+        + 2 * (len(claims.TOP_AMPLITUDES) - 1)
+    )  # item 3 at the other lifts
     assert len(seen) == 2 * calls
     assert {f for _, f in seen[:half]} == {"rigid"} and {f for _, f in seen[half:]} == {
         "synchronous"}  # fmt: skip

@@ -57,6 +57,8 @@ SIGNIFICANCE = 0.05
 #: Standard errors a displacement must clear to count as more than noise.
 NOISE_SE = 2.5
 AMPLITUDES = (1, 2, 3, 4, 5)
+#: The centre lifts at which item 3 reports where the intruders end (the claim reads h = 3).
+TOP_AMPLITUDES = (2, 3, 4, 5)
 
 
 @dataclass(frozen=True)
@@ -239,6 +241,7 @@ class Claims:
     shapes: dict[str, list[TappedRun]]  # fig14_medium under each shape and "uniform"
     fig15: list[TappedRun]  # fig15_large under its default profile
     fig15_shapes: dict[str, list[int | None]]  # fig15_large's T_all under each of SHAPES
+    top_by_h: dict[tuple[str, int], tuple[float, float]]  # (visible, near walls) at cycles, h
     fig16: dict[tuple[str, int], list[int | None]]  # T_all at each centre lift h
     fig12: tuple[np.ndarray, np.ndarray]  # intruder heights / bed height at 0 and cycles
 
@@ -263,7 +266,14 @@ def run_claims(seeds: int = CLAIM_SEEDS, cycles: int = CYCLES, **dynamics: float
     z = [h for h, _ in map_seeds(partial(fig12_heights, checkpoints=(0, cycles), **dynamics),
                                  chosen)]  # fmt: skip
     fig12 = (np.concatenate([h[0] for h in z]), np.concatenate([h[cycles] for h in z]))
-    return Claims(chosen, cycles, shapes, fig15, fig15_shapes, fig16, fig12)
+    top_by_h = {}
+    for name, at_3 in (("fig14_medium", shapes[DEFAULT_SHAPE]), ("fig15_large", fig15)):
+        for h in TOP_AMPLITUDES:
+            runs = at_3 if h == 3 else runs_of(scenario(name).with_profile(amplitude=h), chosen,
+                                                 cycles)  # fmt: skip
+            top_by_h[name, h] = (float(np.mean([r.visible for r in runs])),
+                                 float(np.mean([r.near_walls for r in runs])))  # fmt: skip
+    return Claims(chosen, cycles, shapes, fig15, fig15_shapes, top_by_h, fig16, fig12)
 
 
 # ---------------------------------------------------------------- the claims, one by one
@@ -623,6 +633,14 @@ def report(seeds: int, cycles: int, images: Path) -> str:
               "| --- | ---: | ---: | --- |"]  # fmt: skip
     for name, (vis, walls, held) in at_the_top(c).items():
         lines.append(f"| `{name}` | {vis:.0%} | {walls:.0%} | {_yes(held)} |")
+    lines += ["", "The same at each centre lift h (reported; the claim reads h = 3): visible, "
+              "near the walls.", "",
+              "| scenario | " + " | ".join(f"h = {h}" for h in TOP_AMPLITUDES) + " |",
+              "| --- |" + " ---: |" * len(TOP_AMPLITUDES)]  # fmt: skip
+    for name in ("fig14_medium", "fig15_large"):
+        lines.append(f"| `{name}` | " + " | ".join(
+            f"{c.top_by_h[name, h][0]:.0%}, {c.top_by_h[name, h][1]:.0%}"
+            for h in TOP_AMPLITUDES) + " |")  # fmt: skip
     f16 = fig16(c)
     lines += [
         "",

@@ -131,6 +131,13 @@ def run_all(specs: list[RunSpec], on: Backend) -> dict[RunSpec, RunResult]:
     return map_runs(run, specs, on)
 
 
+def own(results: dict[RunSpec, RunResult], seeds: range,
+        cycles: int) -> dict[RunSpec, RunResult]:  # fmt: skip
+    """The runs of one section: its seeds and cycle cap (the trend's longer runs of the same
+    scenario, lift and seeds are other runs)."""
+    return {s: r for s, r in results.items() if s.seed in seeds and s.cycles == cycles}
+
+
 def where(on: Backend) -> str:
     """Where the runs ran, in words, for the report's header."""
     if on.kind == "ray":
@@ -567,12 +574,12 @@ def crosscheck(figures: list[str], seeds: int, cycles: int, out: Path,
         bar.update()
 
     if "fig16" in figures:
-        done(fig16_section(results, chosen, cycles, images))
+        done(fig16_section(own(results, chosen, cycles), chosen, cycles, images))
     for fig, name in (("fig14", "fig14_medium"), ("fig15", "fig15_large")):
         if fig in figures:
-            done(heap_section(results, name, chosen, cycles, images))
+            done(heap_section(own(results, chosen, cycles), name, chosen, cycles, images))
     if "fig12" in figures:
-        done(fig12_section(results, chosen, cycles))
+        done(fig12_section(own(results, chosen, cycles), chosen, cycles))
     if "diffusion" in figures:
         done(diffusion_section(chosen, cycles, on))
     if "rebound" in figures:

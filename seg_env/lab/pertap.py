@@ -422,12 +422,14 @@ def rise_section(seeds: range = RISE_SEEDS, shipped: float | None = None) -> str
                 + " | " + " | ".join(_fmt_ci(t.ratio[h]) for h in RISE_LIFTS[1:])
                 + f" | {loss} |")  # fmt: skip
 
+    header = len(lines) - 2  # the table's header and its rule, repeated for the second table
     lines.append(row("DEM", dem, "—"))
     for lag, t in tables.items():
         lines.append(row(f"CA, lag {lag:g}", t, f"{lag_loss(t, dem):.2f}"))
     growth = grows(dem)
-    lines += ["", f"The DEM's rise {'grows' if growth else 'does not grow'} with h (some "
-              f"ratio's interval excludes 1). Least squares: lag {fit.best:g}. Each lag's loss "
+    lines += ["", f"The DEM's rise {'grows' if growth else 'does not grow'} with h "
+              f"({'some' if growth else 'no'} ratio's interval excludes 1). Least squares: "
+              f"lag {fit.best:g}. Each lag's loss "
               "minus the best's, 95 % bootstrap interval over start beds (the DEM's resampled "
               "alike for both): " + ", ".join(f"{lag:g}: [{lo:+.2f}, {hi:+.2f}]"
                                               for lag, (lo, hi) in fit.excess.items())
@@ -441,7 +443,8 @@ def rise_section(seeds: range = RISE_SEEDS, shipped: float | None = None) -> str
     closest = "the intruder lag" if fit.losses[fit.chosen] <= lag_loss(unzip, dem) else "unzip"
     lines += ["The second candidate, `dynamics.fall: unzip` (the rigid fall started from the "
               "bottom up, a dilation in flight that deepens with the lift; no parameter), on "
-              "the same beds:", "", row("CA, `unzip`", unzip, f"{lag_loss(unzip, dem):.2f}"),
+              "the same beds:", "", lines[header], lines[header + 1],
+              row("CA, `unzip`", unzip, f"{lag_loss(unzip, dem):.2f}"),
               "", f"Nearer the DEM's ratios on these calibration beds: {closest} (loss "
               f"{fit.losses[fit.chosen]:.2f} at lag {fit.chosen:g} against "
               f"{lag_loss(unzip, dem):.2f}). Both stay options; docs/reproduction.md's Claims "

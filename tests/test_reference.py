@@ -116,19 +116,31 @@ def test_full_settle_equals_settling_one_sub_step_at_a_time(seed, fall):
 def test_the_other_falls_match_the_reference(seed, fall):
     """The rigid fall, its exact order, its unzipped start and the synchronous update with
     drops (the paper's own update is checked above, with its collisions)."""
+    step_both(seed, {"fall": fall}, substeps=200)
+
+
+def step_both(seed: int, dynamics: dict, substeps: int, check: bool = True) -> Simulation:
+    """Three random lifts of the small mixed bed under ``dynamics``, each settled sub-step by
+    sub-step in the kernel and the reference, compared after every sub-step when ``check``;
+    returns the kernel's simulation. Fails if a cycle has not come to rest within
+    ``substeps``."""
     data = scenario(18, 110, 0.2, 0.5)
-    data["dynamics"].update({"fall": fall})
+    data["dynamics"].update(dynamics)
     sim = Simulation(load_scenario(data), seed=seed)
     rng = np.random.default_rng(seed)
     for cycle in range(3):
         ref = lift_both(sim, rng, cycle)
-        for k in range(200):
-            active, _ = ref.step(fall)
+        at_rest = False
+        for k in range(substeps):
+            active, _ = ref.step(dynamics["fall"])
             at_rest = settle(sim.state, sim._work, sim.scenario.dynamics, 1, 1)[2]
-            assert_same(sim, ref, f"after sub-step {k} of cycle {cycle}")
-            assert at_rest == (active == 0)
+            if check:
+                assert_same(sim, ref, f"after sub-step {k} of cycle {cycle}")
+                assert at_rest == (active == 0)
             if at_rest:
                 break
+        assert at_rest, f"cycle {cycle} did not come to rest"
+    return sim
 
 
 @pytest.mark.parametrize(
@@ -140,27 +152,8 @@ def test_the_intruder_lag_matches_the_reference(seed, fall, lag):
     """A falling intruder that lags a sub-step (``dynamics.intruder_lag``) draws and holds
     alike in the kernel and the reference, a lagging bed still comes to rest, and the lag
     acts (the same lifts without it end elsewhere)."""
-
-    def run(lag_value: float, check: bool) -> Simulation:
-        data = scenario(18, 110, 0.2, 0.5)
-        data["dynamics"].update({"fall": fall, "intruder_lag": lag_value})
-        sim = Simulation(load_scenario(data), seed=seed)
-        rng = np.random.default_rng(seed)
-        for cycle in range(3):
-            ref = lift_both(sim, rng, cycle)
-            for k in range(400):
-                active, _ = ref.step(fall)
-                at_rest = settle(sim.state, sim._work, sim.scenario.dynamics, 1, 1)[2]
-                if check:
-                    assert_same(sim, ref, f"after sub-step {k} of cycle {cycle}")
-                    assert at_rest == (active == 0)
-                if at_rest:
-                    break
-            assert at_rest, f"cycle {cycle} did not come to rest"
-        return sim
-
-    lagging = run(lag, check=True)
-    plain = run(0.0, check=False)
+    lagging = step_both(seed, {"fall": fall, "intruder_lag": lag}, substeps=400)
+    plain = step_both(seed, {"fall": fall, "intruder_lag": 0.0}, substeps=400, check=False)
     assert not np.array_equal(lagging.state.centre, plain.state.centre)
 
 

@@ -29,6 +29,7 @@ from seg_env import metrics
 from seg_env.backend import map_seeds
 from seg_env.codes import SMALL
 from seg_env.engine import Simulation
+from seg_env.lab.plots import finish_plot
 from seg_env.lab.seeds import CALIBRATION_SEEDS
 from seg_env.scenario import PROFILE_SHAPES, load_scenario
 
@@ -386,20 +387,16 @@ def profile_section(images: Any, seeds: range = PERTAP_SEEDS, after: float | Non
         ax.plot(x, choice.shapes[s], "--", marker=".", label=s)
     ax.axhline(0, color="grey", lw=0.5)
     ax.set_xticks(x, labels)
-    ax.set_xlabel("distance from the nearer wall (columns)")
-    ax.set_ylabel("displacement / its RMS")
-    ax.set_title(f"small grains per tap, {PROFILE_SCENARIO}, h = {PROFILE_H}", fontsize=9)
-    ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(images / "crosscheck_wall_profile.png", dpi=100)
-    plt.close(fig)
+    finish_plot(fig, ax, "distance from the nearer wall (columns)", "displacement / its RMS",
+                f"small grains per tap, {PROFILE_SCENARIO}, h = {PROFILE_H}",
+                images / "crosscheck_wall_profile.png")  # fmt: skip
     lines += ["![wall profile](images/crosscheck_wall_profile.png)", ""]
     return "\n".join(lines)
 
 
-def rise_section(seeds: range = RISE_SEEDS, shipped: float | None = None) -> str:
+def rise_section(seeds: range = RISE_SEEDS) -> str:
     """The relative rise per tap in the DEM and in the CA at each lag of ``LAG_GRID``, the
-    fitted lag, and (``shipped``) the CA at the shipped value."""
+    fitted lag, and the second candidate, ``unzip``, on the same beds."""
     dem = rise_table("dem", seeds=seeds)
     tables = {lag: rise_table("ca", lag, seeds=seeds) for lag in LAG_GRID}
     fit = fit_lag(dem, tables)
@@ -449,6 +446,4 @@ def rise_section(seeds: range = RISE_SEEDS, shipped: float | None = None) -> str
               f"{fit.losses[fit.chosen]:.2f} at lag {fit.chosen:g} against "
               f"{lag_loss(unzip, dem):.2f}). Both stay options; docs/reproduction.md's Claims "
               "items 8 and 9 give every claim under each on the test seeds.", ""]  # fmt: skip
-    if shipped is not None and shipped not in tables:
-        lines += [row(f"CA, lag {shipped:g}", rise_table("ca", shipped, seeds=seeds), "—"), ""]
     return "\n".join(lines)

@@ -85,3 +85,19 @@ def test_crosscheck_diffusion_section(tmp_path):
     rows = [line for line in text.splitlines() if line.startswith("| ") and line[2].isdigit()]
     assert len(rows) == 10 and all(float(r.split("|")[2]) > 0 for r in rows[:5])  # DEM's move
     assert "| h | DEM step² | CA `rigid` |" in text and "CA `synchronous_drop`" in text
+
+
+def test_runs_without_wall_friction_record_the_lowest_quarter_by_cycle():
+    from seg_env import metrics
+    from seg_env.lab.crosscheck import RunSpec, lowest_quarter_share, make_model, run
+
+    spec = RunSpec("ca", "fig12_no_friction", 4, False, 1000, 3, False)
+    result = run(spec)
+    assert result.lowest_quarter.shape == (4,)
+    first = make_model(spec).snapshot()
+    ids = metrics.intruder_ids(first)
+    z = metrics.centre_heights(first)[ids] / metrics.bed_height(first)
+    assert result.lowest_quarter[0] == pytest.approx(np.mean(z < 0.25))
+    assert lowest_quarter_share(result.last) == pytest.approx(result.lowest_quarter[-1])
+    with_friction = run(RunSpec("ca", "fig14_medium", 3, True, 1000, 2, False))
+    assert with_friction.lowest_quarter.size == 0

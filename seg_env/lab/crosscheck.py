@@ -62,6 +62,7 @@ class RunResult:
     heap: float  # growth of measures.centre_over_edges from cycle 0 to the last cycle
     flanks: tuple[float, float]  # measures.flank_angles of the last bed
     z_intruders: np.ndarray  # intruder centre heights / bed height, last bed
+    lowest_quarter: np.ndarray  # share of intruder centres in the bed's lowest quarter, by cycle
     first: dict
     last: dict
     seconds_per_cycle: float
@@ -89,30 +90,48 @@ def step(model: Any, spec: RunSpec) -> None:
         model.run_cycle(spec.h)
 
 
+def relative_heights(snapshot: dict) -> np.ndarray:
+    """The intruders' centre heights over the bed height (0 at the floor, 1 at the top)."""
+    ids = metrics.intruder_ids(snapshot)
+    return metrics.centre_heights(snapshot)[ids] / max(metrics.bed_height(snapshot), 1.0)
+
+
+def lowest_quarter_share(snapshot: dict) -> float:
+    """The share of intruder centres in the bed's lowest quarter (the claims' item 6)."""
+    return float(np.mean(relative_heights(snapshot) < 0.25))
+
+
 def run(spec: RunSpec) -> RunResult:
-    """Run ``spec`` and measure it (in a worker process)."""
+    """Run ``spec`` and measure it (in a worker process). Runs without wall friction also
+    record the lowest quarter's share at every cycle (Fig 12's bottom group)."""
     model = make_model(spec)
     first = model.snapshot()
+    lowest = [lowest_quarter_share(first)] if not spec.friction else []
     t_all = None
     t0 = time.perf_counter()
     done = 0
     for k in range(1, spec.cycles + 1):
         step(model, spec)
         done = k
-        if t_all is None and metrics.intruders_at_surface(model.snapshot()).all():
+        if t_all is not None and spec.friction:
+            continue
+        snapshot = model.snapshot()
+        if not spec.friction:
+            lowest.append(lowest_quarter_share(snapshot))
+        if t_all is None and metrics.intruders_at_surface(snapshot).all():
             t_all = k
             if spec.stop_at_t_all:
                 break
     elapsed = time.perf_counter() - t0
     last = model.snapshot()
-    ids = metrics.intruder_ids(last)
-    z = metrics.centre_heights(last)[ids] / max(metrics.bed_height(last), 1.0)
+    z = relative_heights(last)
     return RunResult(
         spec=spec,
         t_all=t_all,
         heap=measures.centre_over_edges(last) - measures.centre_over_edges(first),
         flanks=measures.flank_angles(last),
         z_intruders=z,
+        lowest_quarter=np.array(lowest, np.float32),
         first=first,
         last=last,
         seconds_per_cycle=elapsed / max(done, 1),
@@ -377,7 +396,7 @@ def fig12_specs(seeds: range, cycles: int) -> list[RunSpec]:
             for s in seeds]  # fmt: skip
 
 
-def fig12_section(results: dict, seeds: range, cycles: int) -> str:
+def fig12_section(results: dict, seeds: range, cycles: int, images: Path) -> str:
     lines = ["## Fig 12's split, without wall friction (uniform h = 4)", "",
              f"Intruder centre heights over the bed height after {cycles} cycles, all seeds "
              "together; two groups is `seg_env.lab.measures.two_groups`.", "",
@@ -396,8 +415,45 @@ def fig12_section(results: dict, seeds: range, cycles: int) -> str:
     more = "the DEM" if bottom["dem"] > bottom["ca"] else "the CA"
     lines += ["", f"More intruders stay in the lowest fifth in {more} ({bottom['dem']:.0%} "
               f"against {bottom['ca']:.0%} in the CA); in the upper half: {upper['dem']:.0%} "
-              f"in the DEM, {upper['ca']:.0%} in the CA."]  # fmt: skip
-    return "\n".join(lines + [""])
+              f"in the DEM, {upper['ca']:.0%} in the CA.", ""]  # fmt: skip
+    return "\n".join(lines + lowest_quarter_lines(results, cycles, images) + [""])
+
+
+#: the cycles at which the lowest quarter's share is tabulated
+LOWEST_CYCLES = (0, 10, 25, 50, 100, 150, 200)
+
+
+def lowest_quarter_lines(results: dict, cycles: int, images: Path) -> list[str]:
+    """Fig 12's bottom group against the cycle: the share of intruder centres in the bed's
+    lowest quarter, mean over seeds ± standard error, in both models (reported; nothing is
+    tuned to it, docs/model.md)."""
+    plt = _plot(images)
+    shown = [c for c in LOWEST_CYCLES if c <= cycles]
+    lines = ["The paper's bottom group, against the cycle: the share of intruder centres in the "
+             "bed's lowest quarter (the claims' item 6), mean over seeds ± standard error. "
+             "Reported; no rule is set by it.", "",
+             "| model | " + " | ".join(f"cycle {c}" for c in shown) + " |",
+             "| --- |" + " ---: |" * len(shown)]  # fmt: skip
+    fig, ax = plt.subplots(figsize=(6, 3.2))
+    for model in MODELS:
+        runs = _pick(results, model=model, scenario="fig12_no_friction")
+        series = np.array([r.lowest_quarter[: cycles + 1] for r in runs], float)
+        mean = series.mean(axis=0)
+        se = series.std(axis=0, ddof=1) / math.sqrt(len(runs)) if len(runs) > 1 else 0 * mean
+        cells = " | ".join(f"{mean[c]:.0%} ± {se[c]:.0%}" for c in shown)
+        lines.append(f"| {model.upper()} | {cells} |")
+        x = np.arange(len(mean))
+        ax.plot(x, mean, label=model.upper())
+        ax.fill_between(x, mean - se, mean + se, alpha=0.25)
+    ax.set_xlabel("cycle")
+    ax.set_ylabel("share in the lowest quarter")
+    ax.set_ylim(0, None)
+    ax.set_title(f"fig12_no_friction, uniform h = 4, {len(runs)} seeds", fontsize=9)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(images / "crosscheck_fig12_lowest.png", dpi=100)
+    plt.close(fig)
+    return lines + ["", "![lowest quarter against the cycle](images/crosscheck_fig12_lowest.png)"]
 
 
 #: The diffusion comparison: taps of a bed of small grains, counted from DIFFUSION_SETTLE on
@@ -579,7 +635,7 @@ def crosscheck(figures: list[str], seeds: int, cycles: int, out: Path,
         if fig in figures:
             done(heap_section(own(results, chosen, cycles), name, chosen, cycles, images))
     if "fig12" in figures:
-        done(fig12_section(own(results, chosen, cycles), chosen, cycles))
+        done(fig12_section(own(results, chosen, cycles), chosen, cycles, images))
     if "diffusion" in figures:
         done(diffusion_section(chosen, cycles, on))
     if "rebound" in figures:

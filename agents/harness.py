@@ -7,13 +7,16 @@ all seeds of a policy run in one batched call per cycle. Only each env's first e
 from __future__ import annotations
 
 import csv
+import dataclasses
 import math
-from dataclasses import asdict, dataclass, field
+from collections.abc import Collection
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from seg_env.envs.task import info_of
 from seg_env.envs.vector import VibratoryBedVectorEnv
 
 EVAL_SEED_BASE = 10_000  # evaluation seeds are 10000, 10001, ...: never used for training
@@ -49,14 +52,27 @@ class Episode:
     t_all: int | None  # first cycle with every intruder at the surface; None: censored
     energy: float  # sum over cycles of the mass-weighted mean lift, rows
     s_trace: list[float] = field(default_factory=list, repr=False)
+    # only for the seeds run_policy was asked to record: observations (T + 1 rows, the reset's
+    # first), actions, rewards, terminations, truncations (T rows), infos (T + 1 dicts, as
+    # the single env gives them) and lifts (T rows of the lift per column, rows)
+    trajectory: dict[str, Any] | None = field(default=None, repr=False)
 
 
-def run_policy(policy: Any, name: str, env_kwargs: dict, seeds: list[int],
-               max_cycles: int) -> list[Episode]:  # fmt: skip
-    """Run ``policy`` (a schedule or an SB3 model: anything with ``predict``) once per seed."""
+#: fields of an Episode that stay out of episodes.csv
+NOT_IN_CSV = ("s_trace", "trajectory")
+
+
+def run_policy(policy: Any, name: str, env_kwargs: dict, seeds: list[int], max_cycles: int,
+               record: Collection[int] = ()) -> list[Episode]:  # fmt: skip
+    """Run ``policy`` (a schedule or an SB3 model: anything with ``predict``) once per seed;
+    the episodes of the seeds in ``record`` keep their whole trajectory (``Episode.trajectory``)."""
     venv = VibratoryBedVectorEnv(num_envs=len(seeds), max_episode_steps=max_cycles,
                                  **env_kwargs)  # fmt: skip
     obs, info = venv.reset(seed=seeds)
+    kept = [i for i, seed in enumerate(seeds) if seed in set(record)]
+    trajectories = {i: {"observations": [obs[i].copy()], "actions": [], "rewards": [],
+                        "terminations": [], "truncations": [], "infos": [info_of(info, i)],
+                        "lifts": []} for i in kept}  # fmt: skip
     if hasattr(policy, "seed_episodes"):  # a policy with randomness of its own, per episode
         policy.seed_episodes(list(seeds))
     n = len(seeds)
@@ -76,7 +92,13 @@ def run_policy(policy: Any, name: str, env_kwargs: dict, seeds: list[int],
             actions, state = policy.predict(obs, state=state, episode_start=starts,
                                             deterministic=True)  # fmt: skip
         starts = np.zeros(n, bool)
+        if trajectories:
+            lifts, _ = venv.lifts(actions)
         obs, rewards, terminated, truncated, info = venv.step(actions)
+        for i in kept:
+            if live[i]:
+                record_step(trajectories[i], obs[i], actions[i], rewards[i], terminated[i],
+                            truncated[i], info_of(info, i), lifts[i])  # fmt: skip
         for i in np.flatnonzero(live):
             returns[i] += rewards[i]
             energy[i] += info["mean_lift"][i]
@@ -91,7 +113,30 @@ def run_policy(policy: Any, name: str, env_kwargs: dict, seeds: list[int],
     if hasattr(policy, "close"):
         policy.close()
     return [Episode(name, seeds[i], float(returns[i]), int(cycles[i]), float(final_s[i]),
-                    t_all[i], float(energy[i]), traces[i]) for i in range(n)]  # fmt: skip
+                    t_all[i], float(energy[i]), traces[i], finished(trajectories.get(i)))
+            for i in range(n)]  # fmt: skip
+
+
+def record_step(trajectory: dict[str, list], obs: np.ndarray, action: np.ndarray,
+                reward: float, terminated: bool, truncated: bool, info: dict,
+                lifts: np.ndarray) -> None:  # fmt: skip
+    """Append one step to a trajectory being recorded."""
+    trajectory["observations"].append(obs.copy())
+    trajectory["actions"].append(np.array(action, copy=True))
+    trajectory["rewards"].append(float(reward))
+    trajectory["terminations"].append(bool(terminated))
+    trajectory["truncations"].append(bool(truncated))
+    trajectory["infos"].append(info)
+    trajectory["lifts"].append(np.array(lifts, np.float32))
+
+
+def finished(trajectory: dict[str, list] | None) -> dict[str, Any] | None:
+    """A recorded trajectory's lists as arrays (infos stay a list of dicts)."""
+    if trajectory is None:
+        return None
+    out: dict[str, Any] = {k: np.asarray(v) for k, v in trajectory.items() if k != "infos"}
+    out["infos"] = trajectory["infos"]
+    return out
 
 
 def iqm(values: list[float]) -> float:
@@ -171,11 +216,11 @@ def write_results(episodes: list[Episode], rows: list[dict], out: Path, title: s
     out.mkdir(parents=True, exist_ok=True)
     csv_path = out / "episodes.csv"
     with open(csv_path, "w", newline="") as handle:
-        fields = [k for k in asdict(episodes[0]) if k != "s_trace"]
+        fields = [f.name for f in dataclasses.fields(Episode) if f.name not in NOT_IN_CSV]
         writer = csv.DictWriter(handle, fieldnames=fields)
         writer.writeheader()
         for e in episodes:
-            writer.writerow({k: v for k, v in asdict(e).items() if k != "s_trace"})
+            writer.writerow({k: getattr(e, k) for k in fields})
     md_path = out / "summary.md"
     md_path.write_text(f"# {title}\n\n{markdown_table(rows)}\n")
     plots = plot_results(episodes, rows, out, title)

@@ -3,8 +3,10 @@
 Env-steps/s of VibratoryMixing-v1 (`features`, random actions) for N = 1, 4, 16, 64 envs:
 the native env on 1 and 2 numba threads, and a SyncVectorEnv of the same envs; the ratios;
 the native env at N = 16 on 2 threads against the engine's single-core cycles/s on the env's
-scenario with the lifts the same actions map to; and the resident memory of the native env
-before and after 10^5 env-steps.
+scenario with the lifts the same actions map to; the native env at N = 16 with
+``max_episode_steps=20`` under each autoreset mode against its NEXT_STEP rate (DISABLED's loop
+resets the finished envs through ``reset_mask`` after each step); and the resident memory of
+the native env before and after 10^5 env-steps.
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ import gymnasium as gym
 import numba
 import numpy as np
 from benchmarks_common import engine_cycles_per_s, env_lifts, rss_mib
+from gymnasium.vector import AutoresetMode
 
 import seg_env  # noqa: F401
 
@@ -23,6 +26,7 @@ ENV_ID = "seg_env/VibratoryMixing-v1"
 TARGET_VS_SYNC = 2.0  # at N = 16; the aim is 3
 TARGET_THREADS = 1.7  # from 1 to 2 threads, N >= 16
 TARGET_VS_ENGINE = 1.7  # native N = 16 on 2 threads / the engine's single-core cycles/s
+TARGET_AUTORESET = 0.9  # each autoreset mode / NEXT_STEP, N = 16, 20-step episodes
 
 
 def steps_per_s(envs: gym.vector.VectorEnv, env_steps: int, rng: np.random.Generator,
@@ -37,6 +41,45 @@ def steps_per_s(envs: gym.vector.VectorEnv, env_steps: int, rng: np.random.Gener
     for a in actions:
         envs.step(a)
     return calls * n / (time.perf_counter() - t0)
+
+
+def autoreset_steps_per_s(envs: gym.vector.VectorEnv, actions: np.ndarray) -> float:
+    """Env-steps/s over ``actions``; under DISABLED the envs whose episodes ended are reset
+    through ``reset_mask`` after each step (inside the timing)."""
+    disabled = envs.metadata["autoreset_mode"] == AutoresetMode.DISABLED
+    t0 = time.perf_counter()
+    for a in actions:
+        _, _, terminated, truncated, _ = envs.step(a)
+        if disabled:
+            ended = terminated | truncated
+            if ended.any():
+                envs.reset(options={"reset_mask": ended})
+    return actions.shape[0] * envs.num_envs / (time.perf_counter() - t0)
+
+
+def autoreset_table(env_steps: int, rng: np.random.Generator, repeats: int = 5) -> None:
+    """Each mode's steps/s at N = 16 with 20-step episodes: medians of ``repeats``
+    interleaved rounds, and the median over rounds of each mode's rate over NEXT_STEP's."""
+    modes = list(AutoresetMode)
+    envs = {m: gym.make_vec(ENV_ID, num_envs=16, vectorization_mode="vector_entry_point",
+                            autoreset_mode=m, max_episode_steps=20) for m in modes}  # fmt: skip
+    actions = rng.uniform(-1, 1, (max(40, env_steps // 16), 16, 5)).astype(np.float32)
+    for e in envs.values():
+        e.reset(seed=0)
+        autoreset_steps_per_s(e, actions[:40])  # warm-up, episode ends included
+    rates: dict[AutoresetMode, list[float]] = {m: [] for m in modes}
+    for _ in range(repeats):
+        for m in modes:
+            rates[m].append(autoreset_steps_per_s(envs[m], actions))
+    print("\n| autoreset mode (N = 16, 20-step episodes) | steps/s | / NEXT_STEP |")
+    print("| --- | ---: | ---: |")
+    for m in modes:
+        ratio = float(np.median(np.divide(rates[m], rates[AutoresetMode.NEXT_STEP])))
+        print(f"| {m.name} | {np.median(rates[m]):.0f} | {ratio:.2f}x |")
+    print(f"target: every mode >= {TARGET_AUTORESET}x NEXT_STEP (medians of {repeats} "
+          "interleaved repeats)")
+    for e in envs.values():
+        e.close()
 
 
 def main() -> None:
@@ -91,6 +134,7 @@ def main() -> None:
         f"same lifts): {sorted(ratios)[1]:.2f}x (target >= {TARGET_VS_ENGINE}x)"
     )
     native.close()
+    autoreset_table(args.env_steps, rng)
     native = gym.make_vec(ENV_ID, num_envs=16, vectorization_mode="vector_entry_point")
     native.reset(seed=0)
     steps_per_s(native, 2000, rng)

@@ -7,6 +7,7 @@ import gymnasium as gym
 import numba
 import numpy as np
 import pytest
+from gymnasium.vector import AutoresetMode
 from stable_baselines3.common.vec_env import DummyVecEnv, VecCheckNan, VecMonitor, VecNormalize
 
 from seg_env import ENV_IDS
@@ -22,7 +23,11 @@ def same(a, b) -> bool:
         return isinstance(b, dict) and a.keys() == b.keys() and all(same(a[k], b[k]) for k in a)
     if isinstance(a, (tuple, list)):
         return len(a) == len(b) and all(same(x, y) for x, y in zip(a, b, strict=True))
+    if a is None or b is None:
+        return a is None and b is None
     a, b = np.asarray(a), np.asarray(b)
+    if a.dtype == object or b.dtype == object:  # final_obs: one observation (or None) per env
+        return a.dtype == b.dtype and a.shape == b.shape and all(map(same, a, b))
     return a.dtype == b.dtype and a.shape == b.shape and np.array_equal(a, b, equal_nan=True)
 
 
@@ -51,6 +56,66 @@ def test_native_equals_sync_across_episode_ends(env_id, obs, action):
     assert sum(bool(np.any(step[3])) for step in a[1:]) >= 2, "episodes must end in the run"
     for k, (x, y) in enumerate(zip(a, b, strict=True)):
         assert same(x, y), f"step {k} differs"
+
+
+def run_staggered(envs, steps, disabled, seed=7, n_zones=5):
+    """Random actions, with env 0 reset alone at step 4 (through ``reset_mask``, which every
+    mode takes) so that the envs' episodes end at different steps. ``disabled``: the envs
+    whose episodes ended are reset through ``reset_mask`` after each step, the loop that
+    AutoresetMode.DISABLED asks of its user. Every step's and reset's results."""
+    rng = np.random.default_rng(seed)
+    out = [envs.reset(seed=seed)]
+    for k in range(steps):
+        if k == 4:
+            out.append(envs.reset(seed=seed + 50, options={"reset_mask": np.eye(3, dtype=bool)[0]}))
+        actions = rng.uniform(-1.1, 1.1, (envs.num_envs, n_zones)).astype(np.float32)
+        step = envs.step(actions)
+        out.append(step)
+        ended = step[2] | step[3]
+        if disabled and ended.any():
+            out.append(envs.reset(options={"reset_mask": ended}))
+    envs.close()
+    return out
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+@pytest.mark.parametrize("mode", list(AutoresetMode))
+def test_each_autoreset_mode_equals_sync(env_id, mode):
+    kwargs = {"max_episode_steps": 9}
+    native = gym.make_vec(env_id, num_envs=3, vectorization_mode="vector_entry_point",
+                          autoreset_mode=mode, **kwargs)  # fmt: skip
+    assert native.metadata["autoreset_mode"] == mode
+    sync = gym.make_vec(env_id, num_envs=3, vectorization_mode="sync",
+                        vector_kwargs={"autoreset_mode": mode}, **kwargs)  # fmt: skip
+    disabled = mode == AutoresetMode.DISABLED
+    a, b = run_staggered(native, 25, disabled), run_staggered(sync, 25, disabled)
+    ends = [step[3] for step in a[1:] if len(step) == 5 and step[3].any()]
+    assert len(ends) >= 4 and not all(e.all() for e in ends), "staggered ends in the run"
+    if mode == AutoresetMode.SAME_STEP:
+        assert any("final_obs" in step[4] for step in a[1:] if len(step) == 5)
+    for k, (x, y) in enumerate(zip(a, b, strict=True)):
+        assert same(x, y), f"output {k} differs"
+
+
+def test_the_autoreset_mode_is_checked_and_disabled_refuses_a_finished_env():
+    with pytest.raises(ValueError, match="autoreset_mode"):
+        VibratoryBedVectorEnv(num_envs=2, autoreset_mode="later")
+    envs = VibratoryBedVectorEnv(num_envs=2, max_episode_steps=2, autoreset_mode="Disabled")
+    assert envs.metadata["autoreset_mode"] == AutoresetMode.DISABLED
+    assert VibratoryBedVectorEnv.metadata["autoreset_mode"] == AutoresetMode.NEXT_STEP
+    envs.reset(seed=0)
+    actions = np.zeros((2, 5), np.float32)
+    envs.step(actions)
+    assert envs.step(actions)[3].all()
+    with pytest.raises(ValueError, match="reset_mask"):
+        envs.step(actions)
+    for bad in (np.array([True]), np.array([1, 0]), np.zeros(2, bool), [True, False]):
+        with pytest.raises(ValueError, match="reset_mask"):
+            envs.reset(options={"reset_mask": bad})
+    obs, info = envs.reset(options={"reset_mask": np.array([False, True])})
+    assert info["_cycle"].tolist() == [False, True]
+    with pytest.raises(ValueError, match=r"envs \[0\]"):
+        envs.step(actions)
 
 
 def test_native_equals_async_spawn():

@@ -9,10 +9,19 @@ included. Each env keeps its own `np_random`, seeded as a single env's `reset(se
 it. Nothing here imports stable-baselines3: its `VecEnv` adapter is
 `seg_env.agents.sb3.SB3VecEnv`.
 
-Autoreset follows Gymnasium 1.x's default (`AutoresetMode.NEXT_STEP`): the step after an
-episode ends resets that env and returns its first observation, with reward 0 and
-`terminated = truncated = False`. Episodes are truncated after `max_episode_steps` (by
-default the task's horizon, as the registered `TimeLimit` does; `None` for no limit).
+Autoreset follows one of Gymnasium's three modes, chosen by ``autoreset_mode`` (a keyword of
+`make_vec`, which passes a vector entry point its arguments; `metadata["autoreset_mode"]`
+says which), each as `SyncVectorEnv(autoreset_mode=...)` gives it:
+- `NEXT_STEP` (the default): the step after an episode ends resets that env and returns its
+  first observation, with reward 0 and `terminated = truncated = False`;
+- `SAME_STEP`: the step that ends an episode resets the env at once and returns the new
+  episode's first observation; the last one is in `info["final_obs"]` and the last info in
+  `info["final_info"]` (with their `_final_obs` / `_final_info` masks);
+- `DISABLED`: nothing resets by itself; `reset(options={"reset_mask": mask})` resets the envs
+  of `mask` alone, and stepping an env whose episode has ended is an error.
+
+Episodes are truncated after `max_episode_steps` (by default the task's horizon, as the
+registered `TimeLimit` does; `None` for no limit).
 
 :meth:`VibratoryBedVectorEnv.fork` copies one saved state into any set of the lattices at
 once, keeping the random stream (an exact clone, for oracles) or deriving a fresh one.
@@ -60,7 +69,17 @@ class VibratoryBedVectorEnv(TaskAttributes, VectorEnv):
                  scenario: Any = None, task: str = "mixing", obs: str = "features",
                  action: str = "continuous", render_mode: str | None = None,
                  bank_size: int = 16, dynamics: dict[str, Any] | None = None,
-                 profile: dict[str, Any] | None = None, **task_kwargs: Any) -> None:  # fmt: skip
+                 profile: dict[str, Any] | None = None,
+                 autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
+                 **task_kwargs: Any) -> None:  # fmt: skip
+        try:
+            self.autoreset_mode = AutoresetMode(autoreset_mode)
+        except ValueError:
+            raise ValueError(
+                f"autoreset_mode: got {autoreset_mode!r}, expected one of "
+                f"{[m.value for m in AutoresetMode]} (or a gymnasium.vector.AutoresetMode)"
+            ) from None
+        self.metadata = {**type(self).metadata, "autoreset_mode": self.autoreset_mode}
         if isinstance(num_envs, bool) or not isinstance(num_envs, int) or num_envs < 1:
             raise ValueError(f"num_envs: got {num_envs!r}, expected a positive integer")
         if (
@@ -122,6 +141,11 @@ class VibratoryBedVectorEnv(TaskAttributes, VectorEnv):
                   options: dict | None = None) -> tuple[np.ndarray, dict]:  # fmt: skip
         """Reset env ``i`` alone, as its own ``reset`` would; returns its obs and info (arrays
         of the whole batch are not touched for the others)."""
+        self._restart(i, seed, options)
+        return self.beds.observations()[i], info_of(self.beds.infos(), i)
+
+    def _restart(self, i: int, seed: int | None = None, options: dict | None = None) -> None:
+        """Reset env ``i``'s bed and episode (its observation and info not computed)."""
         options = dict(options or {})
         unknown = set(options) - {"state"}
         if unknown:
@@ -135,10 +159,13 @@ class VibratoryBedVectorEnv(TaskAttributes, VectorEnv):
             self.beds.load(i, starting_state(self.scenario, bed), stream)
         self._elapsed[i] = 0
         self._autoreset[i] = False
-        return self.beds.observations()[i], info_of(self.beds.infos(), i)
 
     def reset(self, *, seed: int | list[int | None] | None = None,
               options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict]:  # fmt: skip
+        """Reset every env, or with ``options={"reset_mask": mask}`` (a bool array, one per
+        env, at least one True) only the envs of ``mask``: the others keep their episodes and
+        observations, and the info holds the reset envs' rows alone (``_key`` masks), as
+        `SyncVectorEnv` gives it. Seeds as `SyncVectorEnv` takes them."""
         if seed is None:
             seeds = [None] * self.num_envs
         elif isinstance(seed, int):
@@ -147,9 +174,24 @@ class VibratoryBedVectorEnv(TaskAttributes, VectorEnv):
             seeds = list(seed)
             if len(seeds) != self.num_envs:
                 raise ValueError(f"seed: got {len(seeds)} seeds, expected {self.num_envs}")
-        for i, s in enumerate(seeds):
-            self.reset_one(i, seed=s, options=options)
-        return self.beds.observations(), batched(self.beds.infos())
+        options = dict(options or {})
+        mask = self._reset_mask(options.pop("reset_mask", None))
+        for i in np.flatnonzero(mask):
+            self._restart(i, seed=seeds[i], options=options or None)
+        info = batched(self.beds.infos())
+        return self.beds.observations(), info if mask.all() else _rows_only(info, mask)
+
+    def _reset_mask(self, mask: Any) -> np.ndarray:
+        """``options["reset_mask"]`` checked (all envs when it is absent)."""
+        if mask is None:
+            return np.ones(self.num_envs, bool)
+        if (not isinstance(mask, np.ndarray) or mask.dtype != np.bool_
+                or mask.shape != (self.num_envs,) or not mask.any()):  # fmt: skip
+            raise ValueError(
+                f"options['reset_mask']: got {mask!r}, expected a numpy bool array of shape "
+                f"({self.num_envs},) with at least one True"
+            )
+        return mask.copy()
 
     # ------------------------------------------------------------------ stepping
 
@@ -171,12 +213,42 @@ class VibratoryBedVectorEnv(TaskAttributes, VectorEnv):
                 self.beds.infos(terms))  # fmt: skip
 
     def step(self, actions: Any) -> tuple:
+        if self.autoreset_mode == AutoresetMode.NEXT_STEP:
+            return self._step_next(actions)
+        if self.autoreset_mode == AutoresetMode.DISABLED and self._autoreset.any():
+            raise ValueError(
+                f"step: envs {np.flatnonzero(self._autoreset).tolist()} have ended their "
+                "episodes; under AutoresetMode.DISABLED reset them first with "
+                "reset(options={'reset_mask': mask})"
+            )
+        obs, rewards, terminated, truncated, info = self.advance(actions)
+        ended = terminated | truncated
+        if self.autoreset_mode == AutoresetMode.DISABLED or not ended.any():
+            self._autoreset = ended
+            return obs, rewards.astype(np.float64), terminated, truncated, batched(info)
+        # SAME_STEP: the ended envs' last observation and info, then their reset
+        final_obs = np.full(self.num_envs, None, object)
+        for i in np.flatnonzero(ended):
+            final_obs[i] = obs[i].copy()
+        final_info = _rows_only(batched(info), ended)
+        for i in np.flatnonzero(ended):
+            self._restart(i)
+        obs = self.beds.observations()
+        info = batched(_merge_rows(info, self.beds.infos(), ended))  # a reset's info there
+        info.update(final_obs=final_obs, _final_obs=ended.copy(), final_info=final_info,
+                    _final_info=ended.copy())  # fmt: skip
+        self._autoreset[:] = False
+        return obs, rewards.astype(np.float64), terminated, truncated, info
+
+    def _step_next(self, actions: Any) -> tuple:
+        """A step under NEXT_STEP: the envs that ended at the last step reset instead."""
         reset_now = self._autoreset.copy()
         obs, rewards, terminated, truncated, info = self.advance(actions, ~reset_now)
         if reset_now.any():
             rewards = np.where(reset_now, 0.0, rewards)
             for i in np.flatnonzero(reset_now):
-                obs[i], _ = self.reset_one(i)
+                self._restart(i)
+            obs = self.beds.observations()
             info = _merge_rows(info, self.beds.infos(), reset_now)  # a reset's info there
         self._autoreset = terminated | truncated
         return obs, rewards.astype(np.float64), terminated, truncated, batched(info)
@@ -255,6 +327,20 @@ def _merge_rows(info: dict, other: dict, rows: np.ndarray) -> dict:
             out[key] = _merge_rows(value, other[key], rows)
         else:
             out[key] = np.where(rows, other[key], value).astype(value.dtype)
+    return out
+
+
+def _rows_only(info: dict[str, Any], rows: np.ndarray) -> dict[str, Any]:
+    """A batched info kept at ``rows`` alone: zeros elsewhere and ``_key`` masks of ``rows``,
+    what `VectorEnv._add_info` makes of the infos of those envs only."""
+    out: dict[str, Any] = {}
+    for key, value in info.items():
+        if key.startswith("_"):
+            out[key] = rows.copy()
+        elif isinstance(value, dict):
+            out[key] = _rows_only(value, rows)
+        else:
+            out[key] = np.where(rows, value, np.zeros_like(value)).astype(value.dtype)
     return out
 
 

@@ -71,7 +71,7 @@ def run_policy(policy: Any, name: str, env_kwargs: dict, seeds: list[int], max_c
     obs, info = venv.reset(seed=seeds)
     kept = [i for i, seed in enumerate(seeds) if seed in set(record)]
     trajectories = {i: {"observations": [obs[i].copy()], "actions": [], "rewards": [],
-                        "terminations": [], "truncations": [], "infos": [info_of(info, i)],
+                        "terminations": [], "truncations": [], "infos": [single_info(info, i)],
                         "lifts": []} for i in kept}  # fmt: skip
     if hasattr(policy, "seed_episodes"):  # a policy with randomness of its own, per episode
         policy.seed_episodes(list(seeds))
@@ -98,7 +98,7 @@ def run_policy(policy: Any, name: str, env_kwargs: dict, seeds: list[int], max_c
         for i in kept:
             if live[i]:
                 record_step(trajectories[i], obs[i], actions[i], rewards[i], terminated[i],
-                            truncated[i], info_of(info, i), lifts[i])  # fmt: skip
+                            truncated[i], single_info(info, i), lifts[i])  # fmt: skip
         for i in np.flatnonzero(live):
             returns[i] += rewards[i]
             energy[i] += info["mean_lift"][i]
@@ -115,6 +115,18 @@ def run_policy(policy: Any, name: str, env_kwargs: dict, seeds: list[int], max_c
     return [Episode(name, seeds[i], float(returns[i]), int(cycles[i]), float(final_s[i]),
                     t_all[i], float(energy[i]), traces[i], finished(trajectories.get(i)))
             for i in range(n)]  # fmt: skip
+
+
+def single_info(info: dict[str, Any], i: int) -> dict[str, Any]:
+    """Env ``i``'s info as the single env gives it, from a vector env's batched info (the
+    ``_key`` masks dropped)."""
+    return info_of(unmasked(info), i)
+
+
+def unmasked(info: dict[str, Any]) -> dict[str, Any]:
+    """A batched info without its ``_key`` masks (nested dicts too)."""
+    return {k: unmasked(v) if isinstance(v, dict) else v for k, v in info.items()
+            if not k.startswith("_")}  # fmt: skip
 
 
 def record_step(trajectory: dict[str, list], obs: np.ndarray, action: np.ndarray,
@@ -281,4 +293,60 @@ def plot_results(episodes: list[Episode], rows: list[dict], out: Path, title: st
     d_path = out / "returns_distribution.png"
     fig.savefig(d_path, dpi=110)
     plt.close(fig)
-    return [s_path, r_path, d_path]
+    paths = [s_path, r_path, d_path, plot_return_energy(plt, episodes, policies, colours, out,
+                                                        title)]  # fmt: skip
+    recorded = {e.policy: e for e in episodes if e.trajectory is not None}
+    if recorded:
+        paths.append(plot_lift_profiles(plt, recorded, policies, out, title))
+    return paths
+
+
+def plot_return_energy(plt: Any, episodes: list[Episode], policies: list[str],
+                       colours: list, out: Path, title: str) -> Path:  # fmt: skip
+    """Mean return against mean energy per policy, each with its 95 % intervals."""
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    for k, name in enumerate(policies):
+        ret, ret_half = ci95([e.episode_return for e in episodes if e.policy == name])
+        en, en_half = ci95([e.energy for e in episodes if e.policy == name])
+        ax.errorbar(en, ret, xerr=0 if math.isnan(en_half) else en_half,
+                    yerr=0 if math.isnan(ret_half) else ret_half, fmt="o", color=colours[k],
+                    capsize=2, label=name)  # fmt: skip
+    ax.set_xlabel("energy: the sum over cycles of the mass-weighted mean lift (rows)")
+    ax.set_ylabel("return")
+    ax.set_title(f"{title}\nmeans and 95 % intervals over seeds", fontsize=9)
+    ax.legend(fontsize=7, ncol=2)
+    fig.tight_layout()
+    path = out / "return_vs_energy.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_lift_profiles(plt: Any, recorded: dict[str, Episode], policies: list[str], out: Path,
+                       title: str) -> Path:  # fmt: skip
+    """Each policy's lift per column against the cycle on its recorded seed, as heat maps
+    on one colour scale."""
+    names = [p for p in policies if p in recorded]
+    cols = min(3, len(names))
+    rows = math.ceil(len(names) / cols)
+    top = max(float(recorded[n].trajectory["lifts"].max(initial=0)) for n in names) or 1.0
+    fig, axes = plt.subplots(rows, cols, figsize=(3.2 * cols, 2.3 * rows + 0.6),
+                             squeeze=False, sharex=True, sharey=True)  # fmt: skip
+    for ax, name in zip(axes.flat, names, strict=False):
+        lifts = recorded[name].trajectory["lifts"]
+        image = ax.imshow(lifts.T, aspect="auto", origin="lower", cmap="viridis", vmin=0,
+                          vmax=top, interpolation="nearest")  # fmt: skip
+        ax.set_title(name, fontsize=8)
+    for ax in axes.flat[len(names) :]:
+        ax.axis("off")
+    for ax in axes[-1]:
+        ax.set_xlabel("cycle", fontsize=8)
+    for ax in axes[:, 0]:
+        ax.set_ylabel("column", fontsize=8)
+    seed = recorded[names[0]].seed
+    fig.suptitle(f"{title}\nlift per column (rows), evaluation seed {seed}", fontsize=9)
+    fig.colorbar(image, ax=axes, shrink=0.8, label="lift (rows)")
+    path = out / "lift_profiles.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

@@ -30,3 +30,14 @@ def finish_plot(fig: Any, ax: Any, xlabel: str, ylabel: str, title: str, path: P
     fig.tight_layout()
     fig.savefig(path, dpi=100)
     plt.close(fig)
+
+
+def plot_survival(ax: Any, times: list[int | None], cap: int, label: str, **style: Any) -> None:
+    """A Kaplan-Meier curve of T_all (:func:`seg_env.lab.stats.survival`) on ``ax``, censored
+    runs marked by a tick at the cap."""
+    from seg_env.lab.stats import count_censored, survival
+
+    cycles, values = survival(times, cap)
+    (line,) = ax.step(cycles, values, where="post", label=label, **style)
+    if count_censored(times):
+        ax.plot([cap], [values[-1]], marker="|", markersize=10, color=line.get_color())

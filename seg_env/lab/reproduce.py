@@ -29,7 +29,7 @@ from seg_env.lab.controls import (
     pooled,
 )
 from seg_env.lab.measures import two_groups
-from seg_env.lab.plots import finish_plot, save_frame
+from seg_env.lab.plots import finish_plot, plot_survival, save_frame
 from seg_env.lab.runs import (
     CALIBRATED,
     COLLISION_SENSITIVITY,
@@ -213,6 +213,10 @@ def fig16(seeds: range, cycles: int, images: Path) -> str:
                  for h, f in zip(range(1, 5), faster, strict=True)]  # fmt: skip
         lines.append(f"- `{name}`, T_all at the next amplitude (`seg_env.lab.reproduce.sooner`, "
                      f"censoring counted): {', '.join(steps)}.")  # fmt: skip
+    survival_text = survival_figure(
+        {f"{name}, h = {h}": raw[(name, h)] for name in ("fig14_medium", "fig15_large")
+         for h in range(1, 6)}, cycles, f"Fig 16's lifts ({len(seeds)} seeds)",
+        images / "survival_fig16.png", panels=("fig14_medium", "fig15_large"))  # fmt: skip
     ratio = [h for h in range(1, 6)
              if sooner(raw[("fig15_large", h)], raw[("fig14_medium", h)], cycles)]  # fmt: skip
     lower = [h for h in range(1, 6) if median_value(raw[("fig15_large", h)])
@@ -220,8 +224,40 @@ def fig16(seeds: range, cycles: int, images: Path) -> str:
     lines += [f"- large sooner than medium (`sooner`, at every cycle) at h = "
               f"{', '.join(map(str, ratio)) or 'none'}; large median T_all below medium's at "
               f"h = {', '.join(map(str, lower)) or 'none'}.",
-              "", "![fig16](images/fig16.png)", ""]  # fmt: skip
+              "", "![fig16](images/fig16.png)", "", survival_text, ""]  # fmt: skip
     return "\n".join(lines)
+
+
+def survival_figure(times: dict[str, list[int | None]], cycles: int, title: str, path: Path,
+                    panels: tuple[str, ...] = ()) -> str:  # fmt: skip
+    """Kaplan-Meier curves of T_all (the share of runs whose intruders are not all at the
+    surface yet, censored runs counted up to ``cycles``), one per entry of ``times``; with
+    ``panels``, one panel per prefix of the names. Returns the markdown that shows it."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    groups = [[k for k in times if k.startswith(p)] for p in panels] or [list(times)]
+    fig, axes = plt.subplots(1, len(groups), figsize=(4.2 * len(groups), 3.4), sharey=True,
+                             squeeze=False)  # fmt: skip
+    for ax, names in zip(axes[0], groups, strict=True):
+        for name in names:
+            plot_survival(ax, times[name], cycles, name.split(", ")[-1] if panels else name)
+        ax.set_xlabel("cycle")
+        ax.set_title(names[0].split(",")[0] if panels else title, fontsize=9)
+        ax.legend(fontsize=8)
+        ax.set_xlim(0, cycles)
+    axes[0][0].set_ylabel("share of runs not yet segregated")
+    if panels:
+        fig.suptitle(title, fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return (
+        f"Kaplan-Meier curves of T_all (scipy's `ecdf` on right-censored times; a tick at "
+        f"{cycles} marks runs censored there):\n\n![survival of T_all](images/{path.name})"
+    )
 
 
 def roll_probe(seeds: range, **dynamics: float | str) -> tuple[float, float]:
@@ -443,7 +479,10 @@ def reproduce(
         parts += [f"Large against medium: median T_all {median_censored(g, cycles)} against "
                   f"{median_censored(m, cycles)}: {'lower' if lower else 'not lower'}; "
                   f"{'sooner' if sooner(g, m, cycles) else 'not sooner'} at every cycle "
-                  "(`sooner`).", ""]  # fmt: skip
+                  "(`sooner`).", "", survival_figure(
+                      {"fig14_medium": m, "fig15_large": g}, cycles,
+                      f"Fig 14 against Fig 15 (h = 3, {len(chosen)} seeds)",
+                      images / "survival_fig14_fig15.png"), ""]  # fmt: skip
     if "fig16" in figures:
         done(fig16(chosen, cycles, images))
     if "claims" in figures:

@@ -76,3 +76,21 @@ def mean_se(values: list[float] | np.ndarray) -> tuple[float, float]:
     if v.size < 2:
         return (float(v.mean()) if v.size else math.nan), math.nan
     return float(v.mean()), float(v.std(ddof=1) / math.sqrt(v.size))
+
+
+def survival(times: list[int | None], cap: int) -> tuple[np.ndarray, np.ndarray]:
+    """The Kaplan-Meier estimate of the share of runs not yet segregated, as a step function:
+    cycles ``0, t1, t2, ...`` and the survival from each of them on (scipy's ``ecdf`` on right-
+    censored data; runs censored at ``cap`` count as at risk up to it). The last point is at
+    ``cap``."""
+    from scipy.stats import CensoredData, ecdf
+
+    reached = [t for t in times if t is not None]
+    if not reached:  # nobody segregated: the curve stays at 1
+        return np.array([0.0, cap]), np.array([1.0, 1.0])
+    data = CensoredData(uncensored=reached, right=[cap] * count_censored(times))
+    sf = ecdf(data).sf
+    tail = [] if sf.quantiles[-1] >= cap else [cap]
+    cycles = np.concatenate([[0.0], sf.quantiles, tail])
+    values = np.concatenate([[1.0], sf.probabilities, sf.probabilities[-1:][: len(tail)]])
+    return cycles, values

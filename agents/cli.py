@@ -84,12 +84,14 @@ def check_policy(spec: str) -> None:
         )
 
 
-def policy_task(spec: str, env_id: str, seeds: list[int], max_cycles: int) -> list:
-    """One task of a benchmark: ``spec`` on one chunk of seeds, in one native vector env."""
+def policy_task(spec: str, env_id: str, seeds: list[int], max_cycles: int,
+                record: tuple[int, ...] = ()) -> list:  # fmt: skip
+    """One task of a benchmark: ``spec`` on one chunk of seeds, in one native vector env;
+    the episodes of the seeds in ``record`` keep their trajectories."""
     policy, name, env_kwargs = resolve_policy(spec, env_id)
     set_threads()  # again: loading a model imports torch
     return harness.run_policy(policy, name, {**env_kwargs_of(env_id), **env_kwargs}, seeds,
-                              max_cycles)  # fmt: skip
+                              max_cycles, record=record)  # fmt: skip
 
 
 def run_benchmark(env_id: str, policies: list[str], seeds: list[int], max_cycles: int,
@@ -99,7 +101,9 @@ def run_benchmark(env_id: str, policies: list[str], seeds: list[int], max_cycles
     task_of(env_id)
     for spec in policies:
         check_policy(spec)
-    tasks = [(spec, env_id, chunk, max_cycles) for spec in policies for chunk in chunks(seeds)]
+    # the first seed's episodes keep their trajectories: the lift-profile picture draws them
+    tasks = [(spec, env_id, chunk, max_cycles, tuple(seeds[:1])) for spec in policies
+             for chunk in chunks(seeds)]  # fmt: skip
     parts = run_tasks(policy_task, tasks, on, desc="benchmark")
     per_chunk = len(chunks(seeds))
     episodes, rows = [], []
@@ -164,19 +168,26 @@ def recorded_env(spec: str) -> str | None:
     return yaml.safe_load(config.read_text()).get("env_id")
 
 
+def policy_env(spec: str, args: argparse.Namespace, verb: str) -> str:
+    """``--env``, or unset the env a trained model's config.yml records (else the newest
+    mixing id); a ``ValueError`` when ``--env`` names another env than the model's."""
+    trained_on = recorded_env(spec)
+    if args.env is None:
+        return trained_on or NEWEST["mixing"]
+    if trained_on is not None and args.env != trained_on:
+        raise ValueError(f"--env: got {args.env!r}, but {args.policy!r} was trained on "
+                         f"{trained_on!r} (its config.yml); {verb} it there, or leave --env "
+                         "out")  # fmt: skip
+    return args.env
+
+
 def cmd_evaluate(args: argparse.Namespace) -> int:
     if args.episodes is not None:
         args.seeds = args.episodes
     seeds = chosen_seeds(args)
     (spec,) = mpc_specs(args.policy, args, both=False)
     check_policy(spec)
-    trained_on = recorded_env(spec)
-    if args.env is None:
-        args.env = trained_on or NEWEST["mixing"]
-    elif trained_on is not None and args.env != trained_on:
-        raise ValueError(f"--env: got {args.env!r}, but {args.policy!r} was trained on "
-                         f"{trained_on!r} (its config.yml); evaluate it there, or leave --env "
-                         "out")  # fmt: skip
+    args.env = policy_env(spec, args, "evaluate")
     _, name, _ = resolve_policy(spec, args.env)
     tasks = [(spec, args.env, chunk, args.max_cycles) for chunk in chunks(seeds)]
     episodes = [e for part in run_tasks(policy_task, tasks, LOCAL, desc="evaluate")
@@ -185,10 +196,37 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     print(harness.markdown_table([row]))
     out = Path(args.out or Path("runs") / "evaluate" / name.replace(":", "_"))
     out.mkdir(parents=True, exist_ok=True)
-    stats = [{k: v for k, v in vars(e).items() if k != "s_trace"} for e in episodes]
+    stats = [{k: v for k, v in vars(e).items() if k not in harness.NOT_IN_CSV}
+             for e in episodes]  # fmt: skip
     (out / "episodes.json").write_text(json.dumps({"env": args.env, "policy": name,
                                                    "episodes": stats}, indent=1))  # fmt: skip
     print(f"wrote {out / 'episodes.json'}")
+    return 0
+
+
+def cmd_dataset(args: argparse.Namespace) -> int:
+    from seg_env.agents import dataset
+
+    seeds = chosen_seeds(args)
+    (spec,) = mpc_specs(args.policy, args, both=False)
+    check_policy(spec)
+    args.env = policy_env(spec, args, "record")
+    out = Path(args.out) if args.out else dataset.default_root()
+    with cache.resumable(fresh=args.fresh):
+        made = dataset.make_dataset(spec, args.env, seeds, args.max_cycles, out,
+                                    resolve_policy, policy_task, args.mpc_k, args.mpc_h,
+                                    force=args.force)  # fmt: skip
+    print(f"wrote {made['dataset_id']}: {made['episodes']} episodes, {made['steps']} steps, "
+          f"{dataset.human_bytes(made['bytes'])} on disk, in {made['path']}")  # fmt: skip
+    print(f"ref_min_score {made['ref_min_score']:.4f} ({made['reference_min']}), "
+          f"ref_max_score {made['ref_max_score']:.4f} ({made['reference_max']}), on seeds "
+          f"{dataset.describe_seeds(seeds)}")  # fmt: skip
+    if made["ref_max_score"] <= made["ref_min_score"]:
+        print(f"note: {made['reference_max']} scored no better than random here, so the "
+              "normalised score does not run from 0 (random) to 1 (the oracle); more "
+              "--mpc-k, --mpc-h or --max-cycles give a stronger oracle")  # fmt: skip
+    print(f"load it: {dataset.ROOT_VARIABLE}={made['root']} python -c \"import minari; "
+          f"minari.load_dataset('{made['dataset_id']}')\"")  # fmt: skip
     return 0
 
 
@@ -220,8 +258,19 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     return 0
 
 
+DATASET_DESCRIPTION = """\
+Write a Minari dataset of one policy's episodes, recorded by the benchmark harness, into
+the datasets root --out, as seg_env/<task>/<policy>-v0 (the policy's name as a slug:
+mpc:clairvoyant:32:10 becomes mpc-clairvoyant-k32-h10). Each episode keeps its seed; the
+infos are the env's, with the nested reward terms as rewards/<term>. ref_min_score is
+random's mean return and ref_max_score the clairvoyant mpc's (the policy's K and H when it
+is an mpc, else --mpc-k and --mpc-h), on the same seeds: minari.get_normalized_score is the
+benchmark's optimality gap. Everything is checked before any episode runs, and nothing is
+left half-written."""
+
+
 def add_commands(sub: argparse._SubParsersAction) -> None:
-    """Add train / evaluate / benchmark / sweep to the ``seg-env`` parser."""
+    """Add train / evaluate / benchmark / dataset / sweep to the ``seg-env`` parser."""
     env_help = f"env id, one of {list(ENV_IDS)}"
     evaluation = (
         f"the evaluation seed set ({harness.EVAL_SEED_BASE}, {harness.EVAL_SEED_BASE + 1}, ...)"
@@ -262,6 +311,23 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     backend.add_options(bench)
     add_long_run(bench)
     bench.set_defaults(run=cmd_benchmark)
+    data = add_command(sub, "dataset", "write a Minari dataset of one policy's episodes on "
+                       "the evaluation seeds", description=DATASET_DESCRIPTION)  # fmt: skip
+    data.add_argument("policy", help=policies_help())
+    data.add_argument("--env", help=env_help + "; unset: the id a trained model's config.yml "
+                      "records, else the newest mixing id")  # fmt: skip
+    add_seeds(data, 32, evaluation, seed_list=True)
+    data.add_argument("--max-cycles", type=positive, default=200,
+                      help="cycles per episode (the tasks' horizon is 200)")  # fmt: skip
+    data.add_argument("--out", help="the Minari datasets root the dataset goes into, as "
+                      "MINARI_DATASETS_PATH (unset: $MINARI_DATASETS_PATH, else "
+                      "~/.minari/datasets)")  # fmt: skip
+    data.add_argument("--force", action="store_true",
+                      help="replace a dataset of the same id already in --out (the new one "
+                           "is written aside first, then swapped in)")  # fmt: skip
+    add_mpc_options(data)
+    add_long_run(data)
+    data.set_defaults(run=cmd_dataset)
     sweep = add_command(sub, "sweep", "search a schedule family's parameters (Optuna or Ray "
                         "Tune) for the best fixed schedule")  # fmt: skip
     sweep.add_argument("config", help="a sweep file (configs/sweeps/*.yaml)")

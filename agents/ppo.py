@@ -15,7 +15,7 @@ from typing import Any
 import yaml
 
 from seg_env.agents.sb3 import SB3VecEnv
-from seg_env.envs.registry import env_kwargs_of
+from seg_env.envs.registry import ENV_IDS, env_kwargs_of
 from seg_env.envs.vector import VibratoryBedVectorEnv
 from seg_env.resources import bundled, bundled_models
 
@@ -34,14 +34,24 @@ def linear_schedule(start: float):
 
 
 def load_hyperparams(env_id: str, path: str | Path | Traversable = CONFIG) -> dict[str, Any]:
-    """The zoo-style block for ``env_id``: ``default:`` updated by the env's own keys."""
+    """``env_id``'s entry of a zoo-style file, as rl_zoo3 2.9.2 picks it: the env's own entry
+    (complete: rl_zoo3 merges nothing into it; the bundled file builds its entries with YAML
+    merge keys), else the file's ``default:`` entry, else a ``ValueError``. An id that is not
+    registered is a ``ValueError`` naming the registered ones, and so is an entry that lacks
+    keys of ``default:`` (the older form, merged here once, which rl_zoo3 reads differently)."""
+    if env_id not in ENV_IDS:
+        raise ValueError(f"{path}: got env {env_id!r}, expected one of {list(ENV_IDS)}")
     source = Path(path) if isinstance(path, str) else path
     data = yaml.safe_load(source.read_text()) or {}
     if env_id not in data and "default" not in data:
-        raise ValueError(f"{path}: got no block for {env_id!r} and no 'default' block")
-    resolved = dict(data.get("default", {}))
-    resolved.update(data.get(env_id, {}))
-    return resolved
+        raise ValueError(f"{path}: got no entry for {env_id!r} and no 'default' entry")
+    entry = data[env_id] if env_id in data else data["default"]
+    missing = [key for key in data.get("default", {}) if key not in entry]
+    if missing:  # the older form of this file, which rl_zoo3 (and so this) would not merge
+        raise ValueError(f"{path}: the entry of {env_id!r} lacks {missing} of 'default', which "
+                         "rl_zoo3 does not merge in: write the entry as `<<: *default` (an "
+                         "anchor `default: &default`) and its changes")  # fmt: skip
+    return dict(entry)
 
 
 def sb3_kwargs(hyper: dict[str, Any]) -> dict[str, Any]:

@@ -2,7 +2,7 @@
 
 For the newest registered id of each task:
 
-1. PPO with the zoo config (`configs/agents/ppo.yml`) on 3 training seeds (0, 1, 2), into
+1. PPO with the zoo config (`configs/agents/ppo.yml`, the file rl_zoo3 reads) on 3 training seeds (0, 1, 2), into
    runs/ppo_<env>_s<seed>/; the models are copied into `agents/models/` (the shipped
    baselines, with the return they replay to);
 2. the PPO levers, each one change to the config, on training seed 0: the discrete action
@@ -168,7 +168,8 @@ def section(env_id: str, seeds: list[int], max_cycles: int, on: Backend,
     episodes = harness.read_episodes(bench / "episodes.csv")
     images = DOC.parent / "images"
     images.mkdir(parents=True, exist_ok=True)
-    for plot in ("s_vs_cycle.png", "returns.png", "returns_distribution.png"):
+    for plot in ("s_vs_cycle.png", "returns.png", "returns_distribution.png",
+                 "return_vs_energy.png", "lift_profiles.png"):
         shutil.copy(bench / plot, images / f"{name}_{plot}")
     by_name = {r["policy"]: r for r in rows}
     ppo_names = [f"ppo:{n}" for n in shipped]
@@ -261,6 +262,9 @@ def section(env_id: str, seeds: list[int], max_cycles: int, on: Backend,
         f"![returns per seed](images/{name}_returns_distribution.png)\n"
         f"![S against cycle](images/{name}_s_vs_cycle.png)\n"
         f"![returns](images/{name}_returns.png)\n"
+        f"![return against energy](images/{name}_return_vs_energy.png)\n\n"
+        f"Each policy's lift per column against the cycle, on evaluation seed {seeds[0]}:\n\n"
+        f"![lift profiles](images/{name}_lift_profiles.png)\n"
     )
     why = (f"- **{env_id}**: the best schedule `{best_schedule['policy']}` reaches a gap of "
            f"{best_schedule.get('gap', '—')} and the best PPO `{best_ppo['policy']}` "

@@ -76,8 +76,10 @@ def autoreset_table(env_steps: int, rng: np.random.Generator, repeats: int = 5) 
     for m in modes:
         ratio = float(np.median(np.divide(rates[m], rates[AutoresetMode.NEXT_STEP])))
         print(f"| {m.name} | {np.median(rates[m]):.0f} | {ratio:.2f}x |")
-    print(f"target: every mode >= {TARGET_AUTORESET}x NEXT_STEP (medians of {repeats} "
-          "interleaved repeats)")
+    print(
+        f"target: every mode >= {TARGET_AUTORESET}x NEXT_STEP (medians of {repeats} "
+        "interleaved repeats)"
+    )
     for e in envs.values():
         e.close()
 

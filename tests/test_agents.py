@@ -136,7 +136,13 @@ def test_benchmark_smoke_run_writes_csv_table_and_plots(trained, tmp_path):
     assert {int(r["seed"]) for r in rows} == {10000, 10001}
     table = (out / "summary.md").read_text()
     assert "± " in table and "median T_all" in table and "| IQM |" in table
-    for png in ("s_vs_cycle.png", "returns.png", "returns_distribution.png"):
+    for png in (
+        "s_vs_cycle.png",
+        "returns.png",
+        "returns_distribution.png",
+        "return_vs_energy.png",
+        "lift_profiles.png",
+    ):
         assert iio.imread(out / png).ndim == 3
 
 

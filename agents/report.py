@@ -2,9 +2,9 @@
 
 For the newest registered id of each task:
 
-1. PPO with the zoo config (`configs/agents/ppo.yml`, the file rl_zoo3 reads) on 3 training seeds (0, 1, 2), into
-   runs/ppo_<env>_s<seed>/; the models are copied into `agents/models/` (the shipped
-   baselines, with the return they replay to);
+1. PPO with the zoo config (`configs/agents/ppo.yml`, the file rl_zoo3 reads) on 3 training
+   seeds (0, 1, 2), into runs/ppo_<env>_s<seed>/; the models are copied into
+   `agents/models/` (the shipped baselines, with the return they replay to);
 2. the PPO levers, each one change to the config, on training seed 0: the discrete action
    head, 3x the timesteps, an entropy bonus, the `surface` observation;
 3. every schedule (the tuned ones included), every PPO model, and the mpc oracle in both
@@ -168,8 +168,13 @@ def section(env_id: str, seeds: list[int], max_cycles: int, on: Backend,
     episodes = harness.read_episodes(bench / "episodes.csv")
     images = DOC.parent / "images"
     images.mkdir(parents=True, exist_ok=True)
-    for plot in ("s_vs_cycle.png", "returns.png", "returns_distribution.png",
-                 "return_vs_energy.png", "lift_profiles.png"):
+    for plot in (
+        "s_vs_cycle.png",
+        "returns.png",
+        "returns_distribution.png",
+        "return_vs_energy.png",
+        "lift_profiles.png",
+    ):
         shutil.copy(bench / plot, images / f"{name}_{plot}")
     by_name = {r["policy"]: r for r in rows}
     ppo_names = [f"ppo:{n}" for n in shipped]

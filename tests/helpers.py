@@ -88,3 +88,18 @@ def kernel_lift(sim: Simulation, lift: np.ndarray) -> tuple[int, int]:
     even_lift(lift, s.rng, rows)
     return lift_bed(s.owner, s.centre, s.kind, s.vdir, s.speed, t.cells, t.ncells, t.extent,
                     rows, w.order)  # fmt: skip
+
+
+def same(a, b) -> bool:
+    """Deep equality of nested dicts / tuples / arrays (NaN equal to NaN), dtypes included;
+    object arrays (``final_obs``: one observation or None per env) element by element."""
+    if isinstance(a, dict):
+        return isinstance(b, dict) and a.keys() == b.keys() and all(same(a[k], b[k]) for k in a)
+    if isinstance(a, (tuple, list)):
+        return len(a) == len(b) and all(same(x, y) for x, y in zip(a, b, strict=True))
+    if a is None or b is None:
+        return a is None and b is None
+    a, b = np.asarray(a), np.asarray(b)
+    if a.dtype == object or b.dtype == object:
+        return a.dtype == b.dtype and a.shape == b.shape and all(map(same, a, b))
+    return a.dtype == b.dtype and a.shape == b.shape and np.array_equal(a, b, equal_nan=True)

@@ -8,6 +8,7 @@ import numba
 import numpy as np
 import pytest
 from gymnasium.vector import AutoresetMode
+from helpers import same
 from stable_baselines3.common.vec_env import DummyVecEnv, VecCheckNan, VecMonitor, VecNormalize
 
 from seg_env import ENV_IDS
@@ -15,20 +16,6 @@ from seg_env.agents.sb3 import SB3VecEnv
 from seg_env.envs.vector import VibratoryBedVectorEnv
 
 MIXING, SEPARATION = ENV_IDS
-
-
-def same(a, b) -> bool:
-    """Deep equality of nested dicts / tuples / arrays (NaN equal to NaN)."""
-    if isinstance(a, dict):
-        return isinstance(b, dict) and a.keys() == b.keys() and all(same(a[k], b[k]) for k in a)
-    if isinstance(a, (tuple, list)):
-        return len(a) == len(b) and all(same(x, y) for x, y in zip(a, b, strict=True))
-    if a is None or b is None:
-        return a is None and b is None
-    a, b = np.asarray(a), np.asarray(b)
-    if a.dtype == object or b.dtype == object:  # final_obs: one observation (or None) per env
-        return a.dtype == b.dtype and a.shape == b.shape and all(map(same, a, b))
-    return a.dtype == b.dtype and a.shape == b.shape and np.array_equal(a, b, equal_nan=True)
 
 
 def run(envs, steps, seed=7, n_zones=5, action="continuous"):

@@ -15,8 +15,9 @@ the order is the same.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from functools import lru_cache
+from typing import Any
 
 import numpy as np
 
@@ -79,6 +80,25 @@ def parameters(dyn: Dynamics) -> tuple:
     return (float(dyn.restitution), float(dyn.friction), int(dyn.max_speed), fall_code(dyn),
             int(dyn.quiet_substeps), int(dyn.max_substeps), window, drop,
             float(dyn.intruder_lag))  # fmt: skip
+
+
+#: the dtype of each rule parameter as the kernels read it (``parameters``' order)
+PARAMETER_DTYPES = (np.float64, np.float64, np.int64, np.int64, np.int64, np.int64, np.int64,
+                    np.int64, np.float64)  # fmt: skip
+
+
+def batch_parameters(dyns: Sequence[Dynamics]) -> tuple[np.ndarray, ...]:
+    """``prm`` of a batch: one array per field of ``PARAMETER_FIELDS``, lattice ``i``'s value
+    at ``[i]`` (:func:`parameters` of ``dyns[i]``), for :func:`seg_env.engine.batch.tap_batch`."""
+    rows = [parameters(d) for d in dyns]
+    return tuple(np.array([r[k] for r in rows], dtype)
+                 for k, dtype in enumerate(PARAMETER_DTYPES))  # fmt: skip
+
+
+def set_batch_parameters(prm: tuple[np.ndarray, ...], rows: Any, dyn: Dynamics) -> None:
+    """Write ``dyn``'s parameters into the lattices ``rows`` of a batch's ``prm``."""
+    for array, value in zip(prm, parameters(dyn), strict=True):
+        array[rows] = value
 
 
 def lattice_block(arrays: Mapping[str, np.ndarray] | object) -> tuple[np.ndarray, ...]:

@@ -19,18 +19,21 @@ from seg_env.engine.measures import measure_bed
 def tap_batch(lift, mask, out, lat, tab, prm, scr):
     """One tapping cycle of every lattice ``i`` with ``mask[i]``, in parallel; ``out[i]`` gets
     ``(substeps, moves, at_rest, lifted, rows_lost)``. ``lat`` and ``scr`` hold the batched
-    arrays (leading lattice axis) of :mod:`seg_env.engine.args`."""
+    arrays (leading lattice axis) of :mod:`seg_env.engine.args`, and ``prm`` one array per rule
+    parameter (:func:`seg_env.engine.args.batch_parameters`): each lattice has its own."""
     owner, counters, centre, kind, vdir, speed, rng = lat
     stamp, active, move, awake, order, flags = scr
+    restitution, friction, max_speed, fall, quiet, max_substeps, window, drop, lag = prm
     for i in prange(owner.shape[0]):
         if mask[i]:
             n, moves, at_rest, lifted, lost = tap_cycle(
                 lift[i],
                 (owner[i], counters[i], centre[i], kind[i], vdir[i], speed[i], rng[i]),
                 tab,
-                prm,
+                (restitution[i], friction[i], max_speed[i], fall[i], quiet[i],
+                 max_substeps[i], window[i], drop[i], lag[i]),
                 (stamp[i], active[i], move[i], awake[i], order[i], flags[i]),
-            )
+            )  # fmt: skip
             out[i, 0] = n
             out[i, 1] = moves
             out[i, 2] = 1 if at_rest else 0

@@ -19,7 +19,12 @@ import numpy as np
 
 from seg_env import metrics
 from seg_env.engine import Simulation
-from seg_env.engine.args import SCRATCH_FIELDS, kernel_args
+from seg_env.engine.args import (
+    SCRATCH_FIELDS,
+    batch_parameters,
+    kernel_args,
+    set_batch_parameters,
+)
 from seg_env.engine.batch import tap_batch
 from seg_env.engine.measures import BedMeasures
 from seg_env.engine.rng import seed_stream
@@ -194,7 +199,13 @@ class BedBatch:
         self.layout = task_layout(params, scenario, species)
         self.state = {k: np.repeat(getattr(state, k)[None], n, axis=0) for k in STATE_FIELDS}
         self.scratch = {k: np.repeat(getattr(work, k)[None], n, axis=0) for k in SCRATCH_FIELDS}
-        self.args = kernel_args(self.state, self.scratch, work.tables, scenario.dynamics)
+        lat, tab, _, scr = kernel_args(self.state, self.scratch, work.tables, scenario.dynamics)
+        # each lattice's rules: its Dynamics and lift profile, the scenario's until set_rules
+        self.dynamics: list[Dynamics] = [scenario.dynamics] * n
+        self.profiles: list[FrictionProfile] = [scenario.container.profile] * n
+        self.prm = batch_parameters(self.dynamics)
+        self.attenuation = np.repeat(self.layout.attenuation[None], n, axis=0)
+        self.args = (lat, tab, self.prm, scr)
         first = snapshot_of(state.owner, state.centre, species, 0)
         self.bin_size = 2 * metrics.intruder_diameter(first)
         box = scenario.container
@@ -216,6 +227,38 @@ class BedBatch:
         return int(self.layout.intruders.size)
 
     # ------------------------------------------------------------------ loading
+
+    def set_rules(self, rows: Any, dynamics: Dynamics | None = None,
+                  profile: FrictionProfile | None = None) -> None:  # fmt: skip
+        """Give the lattices ``rows`` (an index or an index array) their own rule parameters
+        ``dynamics`` and lift profile ``profile`` (its shape and edge ratio: the attenuation of
+        the actions' lift across the width); ``None`` keeps what they have. The start-bed
+        bank stays the scenario's: a reset's bed is poured under the scenario's own rules."""
+        picked = np.arange(self.n)[rows].reshape(-1)
+        if dynamics is not None:
+            if not isinstance(dynamics, Dynamics):
+                raise ValueError(f"dynamics: got {dynamics!r}, expected a Dynamics")
+            set_batch_parameters(self.prm, picked, dynamics)
+            for i in picked:
+                self.dynamics[i] = dynamics
+        if profile is not None:
+            if not isinstance(profile, FrictionProfile):
+                raise ValueError(f"profile: got {profile!r}, expected a FrictionProfile")
+            self.attenuation[picked] = profile.attenuation(self.layout.width)
+            for i in picked:
+                self.profiles[i] = profile
+
+    def set_overrides(self, rows: Any, dynamics: Mapping[str, Any] | None = None,
+                      profile: Mapping[str, Any] | None = None) -> None:  # fmt: skip
+        """:meth:`set_rules` from fields over the batch's scenario (as an env's ``dynamics``
+        and ``profile`` keyword arguments take them; ``None``: the scenario's own); a bad
+        field or value is a ValueError that names it."""
+        ruled = with_overrides(self.scenario, dynamics, profile)
+        self.set_rules(rows, ruled.dynamics, ruled.container.profile)
+
+    def rules(self, i: int) -> tuple[Dynamics, FrictionProfile]:
+        """Lattice ``i``'s rule parameters and lift profile."""
+        return self.dynamics[i], self.profiles[i]
 
     def load(self, rows: Any, engine_state: dict, stream: np.ndarray | None = None,
              potential: float | None = None) -> None:  # fmt: skip
@@ -246,24 +289,27 @@ class BedBatch:
         mask = self._everyone if mask is None else mask
         actions = check_actions(actions, self.n, p.n_zones, name)
         lifts_from_actions(actions, self.discrete, p.max_lift, self.layout.zone_centres,
-                           self.layout.attenuation, p.min_mean_lift, self.m.column_cells,
+                           self.attenuation, p.min_mean_lift, self.m.column_cells,
                            self.lifts, self.clipped, self.mean_lift)  # fmt: skip
         tap_batch(self.lifts, mask, self.stats, *self.args)
         self.refresh(mask)
         terms = reward_terms(p, self.summary, self.potential, self.mean_lift, mask)
         return terms, terminated(p, self.summary, self.n_intruders)
 
-    def lifts_of(self, actions: Any) -> tuple[np.ndarray, np.ndarray]:
+    def lifts_of(self, actions: Any, rows: Any = None) -> tuple[np.ndarray, np.ndarray]:
         """The lifts ``(k, W)`` and clipped flags that actions ``(k, n_zones)`` give on these
-        beds' container (nothing is stepped)."""
+        beds' container (nothing is stepped), action ``j`` under the lift profile of lattice
+        ``rows[j]`` (default: lattice ``j`` when ``k`` is the batch's size, else lattice 0)."""
         p = self.params
         arr = np.asarray(actions)
         k = arr.shape[0] if arr.ndim == 2 else -1
         arr = check_actions(arr, k, p.n_zones)
+        if rows is None:
+            rows = np.arange(k) if k == self.n else np.zeros(k, np.int64)
         lifts = np.zeros((k, self.layout.width), np.int64)
         clipped = np.zeros(k, bool)
         lifts_from_actions(arr, self.discrete, p.max_lift, self.layout.zone_centres,
-                           self.layout.attenuation, p.min_mean_lift, np.zeros_like(lifts),
+                           self.attenuation[rows], p.min_mean_lift, np.zeros_like(lifts),
                            lifts, clipped, np.zeros(k))  # fmt: skip
         return lifts, clipped
 
@@ -334,10 +380,18 @@ def env_state(batch: BedBatch, i: int, np_random_state: dict) -> dict[str, Any]:
         "np_random": copy.deepcopy(np_random_state),
         "potential": float(batch.potential[i]),
         "scenario": batch.scenario.name,
+        "rules": batch.rules(i),
     }
 
 
-STATE_KEYS = ("engine", "np_random", "potential", "scenario")
+STATE_KEYS = ("engine", "np_random", "potential", "scenario")  # and "rules", since 0.4.0
+
+
+def load_rules(batch: BedBatch, rows: Any, state: dict[str, Any]) -> None:
+    """The lattices ``rows`` take a saved state's rules (a state saved before they were kept
+    leaves theirs as they are)."""
+    if "rules" in state:
+        batch.set_rules(rows, *state["rules"])
 
 
 def check_env_state(state: Any, scenario: Scenario) -> None:
@@ -346,3 +400,7 @@ def check_env_state(state: Any, scenario: Scenario) -> None:
         raise ValueError(f"state: expected a dict from get_state() with the keys {STATE_KEYS}")
     if state["scenario"] != scenario.name:
         raise ValueError(f"state: got scenario {state['scenario']!r}, expected {scenario.name!r}")
+    rules = state.get("rules", (Dynamics(), FrictionProfile()))
+    if (not isinstance(rules, tuple) or len(rules) != 2 or not isinstance(rules[0], Dynamics)
+            or not isinstance(rules[1], FrictionProfile)):  # fmt: skip
+        raise ValueError(f"state['rules']: got {rules!r}, expected (Dynamics, FrictionProfile)")

@@ -16,6 +16,7 @@ from seg_env.envs.beds import (
     check_env_state,
     draw_start,
     env_state,
+    load_rules,
     starting_state,
     with_overrides,
 )
@@ -266,6 +267,16 @@ class VibratoryBedEnv(TaskAttributes, gym.Env):
 
     # ------------------------------------------------------------------ state
 
+    def set_rules(self, dynamics: dict[str, Any] | None = None,
+                  profile: dict[str, Any] | None = None) -> None:  # fmt: skip
+        """Give the env rule parameters of its own from its next step on, kept across resets:
+        ``dynamics`` and ``profile`` are fields over the env's scenario (as the env's keyword
+        arguments take them; ``None``: the scenario's own). Only the rules change: a reset's
+        start bed is still poured under the scenario's rules, and the observation and action
+        spaces stay. ``get_state`` carries them, so a fork or ``set_state`` takes them along.
+        """
+        self.beds.set_overrides(0, dynamics, profile)
+
     def get_state(self) -> dict[str, Any]:
         """Everything needed to continue this episode exactly: the engine state, the env's
         ``np_random`` and the reward memory (``potential``). The native vector env's
@@ -276,6 +287,7 @@ class VibratoryBedEnv(TaskAttributes, gym.Env):
         """Restore a state from :meth:`get_state`."""
         check_env_state(state, self.scenario)
         self.beds.load(0, state["engine"], potential=float(state["potential"]))
+        load_rules(self.beds, 0, state)
         self.np_random.bit_generator.state = copy.deepcopy(state["np_random"])
 
     def snapshot(self) -> dict[str, Any]:

@@ -228,11 +228,12 @@ def lifts_from_actions(actions, discrete, max_lift, zone_centres, attenuation, m
     max_lift`` rows (continuous, ``a`` clipped to [-1, 1]) or ``floor(a)`` rows (discrete,
     clipped to [0, max_lift]) at the zone's centre column; linear between zone centres and flat
     beyond; times the wall-friction ``attenuation``; raised uniformly to a mean of
-    ``min_mean_lift``; clipped to [0, max_lift]; rounded half up to whole rows into ``lifts[i]``.
+    ``min_mean_lift``; clipped to [0, max_lift]; rounded half up to whole rows into ``lifts[i]``
+    (``attenuation[i]``: lattice ``i``'s, ``(n, W)``).
     ``clipped[i]``: some value was outside the space; ``mean_lift[i]``: the lift's mean over
     the bed's particle cells ``column_cells[i]`` (the bed before the lift), rows."""
     n, n_zones = actions.shape
-    width = attenuation.shape[0]
+    width = attenuation.shape[1]
     commanded = np.empty(n_zones)
     profile = np.empty(width)
     for i in range(n):
@@ -261,7 +262,7 @@ def lifts_from_actions(actions, discrete, max_lift, zone_centres, attenuation, m
                     k += 1
                 slope = (commanded[k + 1] - commanded[k]) / (zone_centres[k + 1] - zone_centres[k])
                 v = slope * (x - zone_centres[k]) + commanded[k]
-            profile[c] = v * attenuation[c]
+            profile[c] = v * attenuation[i, c]
             total += profile[c]
         raise_by = min_mean_lift - total / width
         lifted = 0.0

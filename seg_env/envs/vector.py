@@ -45,6 +45,7 @@ from seg_env.envs.beds import (
     check_env_state,
     draw_start,
     env_state,
+    load_rules,
     starting_state,
 )
 from seg_env.envs.task import info_of, total_reward
@@ -263,6 +264,16 @@ class VibratoryBedVectorEnv(TaskAttributes, VectorEnv):
 
     # ------------------------------------------------------------------ state
 
+    def set_rules(self, i: int, dynamics: dict[str, Any] | None = None,
+                  profile: dict[str, Any] | None = None) -> None:  # fmt: skip
+        """Give env ``i`` rule parameters of its own from its next step on, kept across resets:
+        ``dynamics`` and ``profile`` are fields over the env's scenario (as the env's keyword
+        arguments take them; ``None``: the scenario's own). Only the rules change: a reset's
+        start bed is still poured under the scenario's rules, and the observation and action
+        spaces stay. ``get_state`` carries them, so a fork or ``set_state`` takes them along.
+        """
+        self.beds.set_overrides(i, dynamics, profile)
+
     def get_state(self, i: int) -> dict[str, Any]:
         """Env ``i``'s saved state, the form of the single env's ``get_state()`` (before its
         first reset: the unmeasured template bed and a fresh ``np_random``)."""
@@ -314,6 +325,7 @@ class VibratoryBedVectorEnv(TaskAttributes, VectorEnv):
             stream = fork_streams(int(state["engine"]["rng"][0]), keys)
             self._pending[rows] = stream.astype(object)
         self.beds.load(rows, state["engine"], stream, potential=float(state["potential"]))
+        load_rules(self.beds, rows, state)
         self._elapsed[rows] = 0
         self._autoreset[rows] = False
         return self.beds.observations()[rows]

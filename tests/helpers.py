@@ -102,4 +102,5 @@ def same(a, b) -> bool:
     a, b = np.asarray(a), np.asarray(b)
     if a.dtype == object or b.dtype == object:
         return a.dtype == b.dtype and a.shape == b.shape and all(map(same, a, b))
-    return a.dtype == b.dtype and a.shape == b.shape and np.array_equal(a, b, equal_nan=True)
+    numeric = a.dtype.kind in "biufc"
+    return a.dtype == b.dtype and a.shape == b.shape and np.array_equal(a, b, equal_nan=numeric)

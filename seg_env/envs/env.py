@@ -20,6 +20,7 @@ from seg_env.envs.beds import (
     starting_state,
     with_overrides,
 )
+from seg_env.envs.randomize import next_generator, parse_randomize
 from seg_env.envs.task import INFO_KEYS, total_reward
 from seg_env.scenario import Scenario, load_scenario
 
@@ -123,7 +124,11 @@ class VibratoryBedEnv(TaskAttributes, gym.Env):
     `max_lift` (5 rows, at most the headroom), `min_mean_lift` (rows; 1 mixing, 0
     separation), `energy_cost`, `time_cost`, `segregation_weight`, `progress_weight`,
     `horizon` (200: the scale of the cycle feature; the time limit is `gym.make`'s
-    `max_episode_steps`, registered as 200), `n_bands` (3).
+    `max_episode_steps`, registered as 200), `n_bands` (3). `dynamics` and `profile`: fields
+    over the scenario's rules. `randomize` (a mapping or a YAML path, default None): the
+    distributions of rule parameters drawn at every reset (`seg_env.envs.randomize`; the
+    values drawn are in the reset's `info["randomized"]`, and the start bed is the one the env
+    without it draws).
 
     ## Version History
 
@@ -187,6 +192,7 @@ class VibratoryBedEnv(TaskAttributes, gym.Env):
         progress_weight: float | None = None,
         dynamics: dict[str, Any] | None = None,
         profile: dict[str, Any] | None = None,
+        randomize: dict[str, Any] | str | None = None,
     ) -> None:
         self.beds = build_beds(
             1, scenario, task, obs, action, render_mode, self.metadata["render_modes"],
@@ -195,6 +201,9 @@ class VibratoryBedEnv(TaskAttributes, gym.Env):
             n_bands=n_bands, time_cost=time_cost,
             segregation_weight=segregation_weight, progress_weight=progress_weight,
         )  # fmt: skip
+        self.randomize = parse_randomize(randomize, self.scenario.dynamics,
+                                         self.scenario.container.profile)  # fmt: skip
+        self._rules_rng: np.random.Generator | None = None
         self.render_mode = render_mode
         self.action_space = self.beds.action_space()
         self.observation_space = self.beds.observation_space()
@@ -229,10 +238,16 @@ class VibratoryBedEnv(TaskAttributes, gym.Env):
             self._switch_scenario(load_scenario(options["scenario"]))
         if "state" in options:
             self.set_state(options["state"])
-        else:
-            bed, stream = draw_start(self.np_random, self.bank_size)
-            self.beds.load(0, starting_state(self.scenario, bed), stream)
-        return self.beds.observations()[0], self.beds.info(0)
+            return self.beds.observations()[0], self.beds.info(0)
+        bed, stream = draw_start(self.np_random, self.bank_size)
+        self.beds.load(0, starting_state(self.scenario, bed), stream)
+        info = self.beds.info(0)
+        if self.randomize is not None:
+            self._rules_rng = next_generator(self._rules_rng, seed)
+            drawn = self.randomize.draw(self._rules_rng)
+            self.beds.set_overrides(0, drawn["dynamics"], drawn["profile"])
+            info["randomized"] = drawn
+        return self.beds.observations()[0], info
 
     def step(self, action: Any) -> tuple[np.ndarray, SupportsFloat, bool, bool, dict[str, Any]]:
         arr = np.asarray(action)

@@ -48,6 +48,7 @@ from seg_env.envs.beds import (
     load_rules,
     starting_state,
 )
+from seg_env.envs.randomize import next_generator, parse_randomize
 from seg_env.envs.task import info_of, total_reward
 
 TASK_KWARGS = ("n_zones", "max_lift", "min_mean_lift", "energy_cost", "horizon", "n_bands",
@@ -72,6 +73,7 @@ class VibratoryBedVectorEnv(TaskAttributes, VectorEnv):
                  bank_size: int = 16, dynamics: dict[str, Any] | None = None,
                  profile: dict[str, Any] | None = None,
                  autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
+                 randomize: dict[str, Any] | str | None = None,
                  **task_kwargs: Any) -> None:  # fmt: skip
         try:
             self.autoreset_mode = AutoresetMode(autoreset_mode)
@@ -118,6 +120,11 @@ class VibratoryBedVectorEnv(TaskAttributes, VectorEnv):
         self._pending = np.full(num_envs, None, object)
         self._elapsed = np.zeros(num_envs, np.int64)
         self._autoreset = np.zeros(num_envs, bool)
+        # randomize: each env's generator of the rules' draws and its episode's values
+        self.randomize = parse_randomize(randomize, self.scenario.dynamics,
+                                         self.scenario.container.profile)  # fmt: skip
+        self._rules_rngs: list[np.random.Generator | None] = [None] * num_envs
+        self._drawn: list[dict | None] = [None] * num_envs
 
     @property
     def elapsed_steps(self) -> np.ndarray:
@@ -143,7 +150,10 @@ class VibratoryBedVectorEnv(TaskAttributes, VectorEnv):
         """Reset env ``i`` alone, as its own ``reset`` would; returns its obs and info (arrays
         of the whole batch are not touched for the others)."""
         self._restart(i, seed, options)
-        return self.beds.observations()[i], info_of(self.beds.infos(), i)
+        info = info_of(self.beds.infos(), i)
+        if self._drawn[i] is not None:
+            info["randomized"] = self._drawn[i]
+        return self.beds.observations()[i], info
 
     def _restart(self, i: int, seed: int | None = None, options: dict | None = None) -> None:
         """Reset env ``i``'s bed and episode (its observation and info not computed)."""
@@ -153,13 +163,26 @@ class VibratoryBedVectorEnv(TaskAttributes, VectorEnv):
             raise ValueError(f"options: got {sorted(unknown)}, expected 'state' (a scenario "
                              "switch is not supported by the vector env)")  # fmt: skip
         rng = self._np_random(i, seed)
+        self._drawn[i] = None
         if "state" in options:
             self.set_state(i, options["state"])
         else:
             bed, stream = draw_start(rng, self.bank_size)
             self.beds.load(i, starting_state(self.scenario, bed), stream)
+            if self.randomize is not None:
+                self._rules_rngs[i] = next_generator(self._rules_rngs[i], seed)
+                self._drawn[i] = self.randomize.draw(self._rules_rngs[i])
+                self.beds.set_overrides(i, self._drawn[i]["dynamics"], self._drawn[i]["profile"])
         self._elapsed[i] = 0
         self._autoreset[i] = False
+
+    def _with_drawn(self, info: dict[str, Any], rows: Any) -> dict[str, Any]:
+        """``info`` with the rules drawn at the resets of ``rows`` (``info["randomized"]``),
+        batched as `SyncVectorEnv` batches a reset's info."""
+        for i in np.flatnonzero(rows):
+            if self._drawn[i] is not None:
+                info = self._add_info(info, {"randomized": self._drawn[i]}, int(i))
+        return info
 
     def reset(self, *, seed: int | list[int | None] | None = None,
               options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict]:  # fmt: skip
@@ -180,7 +203,8 @@ class VibratoryBedVectorEnv(TaskAttributes, VectorEnv):
         for i in np.flatnonzero(mask):
             self._restart(i, seed=seeds[i], options=options or None)
         info = batched(self.beds.infos())
-        return self.beds.observations(), info if mask.all() else _rows_only(info, mask)
+        info = info if mask.all() else _rows_only(info, mask)
+        return self.beds.observations(), self._with_drawn(info, mask)
 
     def _reset_mask(self, mask: Any) -> np.ndarray:
         """``options["reset_mask"]`` checked (all envs when it is absent)."""
@@ -238,6 +262,7 @@ class VibratoryBedVectorEnv(TaskAttributes, VectorEnv):
         info = batched(_merge_rows(info, self.beds.infos(), ended))  # a reset's info there
         info.update(final_obs=final_obs, _final_obs=ended.copy(), final_info=final_info,
                     _final_info=ended.copy())  # fmt: skip
+        info = self._with_drawn(info, ended)
         self._autoreset[:] = False
         return obs, rewards.astype(np.float64), terminated, truncated, info
 
@@ -252,7 +277,10 @@ class VibratoryBedVectorEnv(TaskAttributes, VectorEnv):
             obs = self.beds.observations()
             info = _merge_rows(info, self.beds.infos(), reset_now)  # a reset's info there
         self._autoreset = terminated | truncated
-        return obs, rewards.astype(np.float64), terminated, truncated, batched(info)
+        info = batched(info)
+        if reset_now.any():
+            info = self._with_drawn(info, reset_now)
+        return obs, rewards.astype(np.float64), terminated, truncated, info
 
     def render(self) -> tuple | None:
         if self.render_mode is None:

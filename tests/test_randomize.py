@@ -1,0 +1,127 @@
+"""Rules drawn per episode (the envs' ``randomize`` option)."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import yaml
+from gymnasium.vector import AutoresetMode
+from helpers import same
+
+from seg_env import ENV_IDS
+from seg_env.envs.env import VibratoryBedEnv
+from seg_env.envs.randomize import parse_randomize
+
+RANDOMIZE = {
+    "dynamics": {
+        "restitution": {"uniform": [0.3, 0.7]},
+        "fall": {"choice": ["rigid", "unzip", "synchronous_drop"]},
+        "quiet_substeps": {"uniform": [2, 4]},
+        "angle_of_repose": {"fixed": 30.0},
+    },
+    "profile": {"edge_ratio": {"uniform": [0.2, 0.6]}, "shape": {"choice": ["wall_layer",
+                                                                          "parabolic"]}},
+}  # fmt: skip
+
+
+def staggered(envs, steps, seed=5):
+    """Random actions; env 0 reset alone (with a seed) at step 3, so episodes end apart."""
+    rng = np.random.default_rng(seed)
+    out = [envs.reset(seed=seed)]
+    for k in range(steps):
+        if k == 3:
+            out.append(envs.reset(seed=seed + 40, options={"reset_mask": np.eye(3, dtype=bool)[0]}))
+        out.append(envs.step(rng.uniform(-1, 1, (3, 5)).astype(np.float32)))
+    envs.close()
+    return out
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+@pytest.mark.parametrize("mode", [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP])
+def test_randomized_native_vector_env_equals_sync(env_id, mode):
+    kwargs = {"max_episode_steps": 5, "randomize": RANDOMIZE}
+    native = gym.make_vec(env_id, num_envs=3, vectorization_mode="vector_entry_point",
+                          autoreset_mode=mode, **kwargs)  # fmt: skip
+    sync = gym.make_vec(env_id, num_envs=3, vectorization_mode="sync",
+                        vector_kwargs={"autoreset_mode": mode}, **kwargs)  # fmt: skip
+    a, b = staggered(native, 18), staggered(sync, 18)
+    assert "randomized" in a[0][1] and a[0][1]["_randomized"].all()
+    resets = [out for out in a[1:] if len(out) == 5 and "randomized" in out[4]]
+    assert resets and not all(r[4]["_randomized"].all() for r in resets), "autoresets drew"
+    for k, (x, y) in enumerate(zip(a, b, strict=True)):
+        assert same(x, y), f"output {k} differs"
+
+
+def test_the_draws_leave_the_start_bed_and_apply_to_the_rules():
+    plain = VibratoryBedEnv()
+    randomized = VibratoryBedEnv(randomize=RANDOMIZE)
+    for seed in (0, 1, 2):
+        obs, info = randomized.reset(seed=seed)
+        assert np.array_equal(obs, plain.reset(seed=seed)[0])
+        assert "randomized" not in plain.reset(seed=seed)[1]
+        drawn = info["randomized"]
+        dynamics, profile = randomized.beds.rules(0)
+        assert dynamics.fall == drawn["dynamics"]["fall"] and dynamics.angle_of_repose == 30.0
+        assert dynamics.restitution == drawn["dynamics"]["restitution"]
+        assert 0.3 <= dynamics.restitution < 0.7 and dynamics.quiet_substeps in (2, 3, 4)
+        assert profile.edge_ratio == drawn["profile"]["edge_ratio"]
+        assert "randomized" not in randomized.step(np.zeros(5, np.float32))[4]
+    assert randomized.reset(seed=7)[1] == randomized.reset(seed=7)[1]
+    draws = {randomized.reset(seed=s)[1]["randomized"]["dynamics"]["restitution"]
+             for s in range(6)}  # fmt: skip
+    assert len(draws) == 6
+    first = randomized.reset(seed=3)[1]["randomized"]
+    assert randomized.reset()[1]["randomized"] != first  # seed=None continues the generator
+
+
+def test_a_yaml_file_is_read(tmp_path):
+    path = tmp_path / "r.yaml"
+    path.write_text(yaml.safe_dump(RANDOMIZE))
+    assert parse_randomize(str(path)) == parse_randomize(RANDOMIZE)
+
+
+@pytest.mark.parametrize(
+    ("spec", "named"),
+    [
+        ({"material": {}}, "sections"),
+        ({"dynamics": {"stickiness": {"fixed": 1}}}, "dynamics.stickiness"),
+        ({"profile": {"amplitude": {"fixed": 3}}}, "profile.amplitude"),
+        ({"dynamics": {"restitution": {"normal": [0, 1]}}}, "dynamics.restitution"),
+        ({"dynamics": {"restitution": {"uniform": [0.7, 0.3]}}}, "empty range"),
+        ({"dynamics": {"restitution": {"uniform": [0.5]}}}, "restitution.uniform"),
+        ({"dynamics": {"fall": {"choice": []}}}, "fall.choice"),
+        ({"dynamics": {"restitution": {"uniform": [0.5, 1.5]}}}, "dynamics.restitution"),
+        ({"dynamics": {"fall": {"choice": ["rigid", "sideways"]}}}, "dynamics.fall"),
+        ({"profile": {"edge_ratio": {"fixed": -1}}}, "profile.edge_ratio"),
+        ({"dynamics": {"quiet_substeps": {"uniform": [1.5, 3]}}}, "whole numbers"),
+        ("no/such/file.yaml", "randomize"),
+    ],
+)  # fmt: skip
+def test_a_bad_distribution_is_a_value_error_that_names_it(spec, named):
+    with pytest.raises(ValueError, match=named):
+        VibratoryBedEnv(randomize=spec)
+
+
+@pytest.mark.parametrize("mode", [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP])
+def test_the_draws_in_the_observation_vector_equals_sync(mode):
+    from seg_env.envs.randomize import ObserveRandomized, VectorObserveRandomized
+
+    kwargs = {"max_episode_steps": 5, "randomize": RANDOMIZE}
+    native = VectorObserveRandomized(gym.make_vec(
+        ENV_IDS[0], num_envs=3, vectorization_mode="vector_entry_point", autoreset_mode=mode,
+        **kwargs))  # fmt: skip
+    sync = gym.make_vec(ENV_IDS[0], num_envs=3, vectorization_mode="sync",
+                        vector_kwargs={"autoreset_mode": mode}, wrappers=[ObserveRandomized],
+                        **kwargs)  # fmt: skip
+    assert native.single_observation_space == sync.single_observation_space
+    a, b = staggered(native, 18), staggered(sync, 18)
+    for k, (x, y) in enumerate(zip(a, b, strict=True)):
+        assert same(x, y), f"output {k} differs"
+    env = ObserveRandomized(VibratoryBedEnv(randomize=RANDOMIZE))
+    obs, info = env.reset(seed=4)
+    context = obs[-5:]  # by name: fall, quiet_substeps, restitution; edge_ratio, shape
+    assert obs.shape == env.observation_space.shape and env.observation_space.contains(obs)
+    drawn = info["randomized"]
+    assert context[2] == np.float32((drawn["dynamics"]["restitution"] - 0.3) / 0.4)
+    assert context[0] == ["rigid", "unzip", "synchronous_drop"].index(drawn["dynamics"]["fall"]) / 2
+    with pytest.raises(ValueError, match="randomize"):
+        ObserveRandomized(VibratoryBedEnv())

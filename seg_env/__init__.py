@@ -7,7 +7,7 @@ from seg_env.envs.registry import ENV_IDS, ENVS, register_envs
 from seg_env.envs.vector import VibratoryBedVectorEnv
 from seg_env.scenario import Scenario, available_scenarios, load_scenario
 
-__version__ = "0.3.0"
+__version__ = "0.4.0"
 
 register_envs()
 

@@ -134,7 +134,8 @@ class VibratoryBedEnv(TaskAttributes, gym.Env):
 
     - v1 (pinned by `tests/test_versions.py` since 0.2.0): `dynamics.intruder_lag` is an
       option, off by default, so v1 is unchanged bit for bit; the envs take `dynamics=` and
-      `profile=` overrides of the scenario's.
+      `profile=` overrides of the scenario's. 0.4.0 adds `randomize=`, `set_rules` and
+      `get_state()["rules"]`; unused, they leave v1 unchanged bit for bit.
 
     Changes made under v1 before versions were pinned (``tests/test_versions.py`` pins them
     now), newest first:

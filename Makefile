@@ -44,6 +44,7 @@ bench: install
 	OPENBLAS_NUM_THREADS=1 NUMBA_NUM_THREADS=1 $(PIN) $(PY) benchmarks/env.py
 	OPENBLAS_NUM_THREADS=1 NUMBA_NUM_THREADS=2 $(PY) benchmarks/vector.py
 	OPENBLAS_NUM_THREADS=1 NUMBA_NUM_THREADS=2 $(PY) benchmarks/wrappers.py
+	OPENBLAS_NUM_THREADS=1 NUMBA_NUM_THREADS=2 $(PY) benchmarks/rules.py
 	NUMBA_NUM_THREADS=2 $(PY) benchmarks/ppo.py
 	OPENBLAS_NUM_THREADS=1 NUMBA_NUM_THREADS=2 $(PY) benchmarks/mpc.py
 	OPENBLAS_NUM_THREADS=1 $(PY) benchmarks/ray_backend.py

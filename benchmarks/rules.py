@@ -1,0 +1,141 @@
+"""Rules per lattice (`make bench`), measured in one run.
+
+1. The native vector env at N = 16 on 2 threads, every lattice with the same rules against
+   every lattice with rules of its own (one fall rule, `rigid`; restitution, friction, angle of
+   repose and the profile's edge ratio spread over the lattices): time per sub-step, the
+   median of 5 interleaved repeats on the same actions. Target: at most 1.1x.
+2. The same env with shared rules against the code before rules per lattice (a git worktree of
+   ``BASE``, the parent of the commit that brought them), both timed in subprocesses of the
+   same script, 5 interleaved repeats. Target: at least 0.95x its steps/s.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+#: the last commit before rules per lattice ("Rules per lattice (issue 34, ...)")
+BASE = "afcca71^"
+ENV_ID = "seg_env/VibratoryMixing-v1"
+N = 16
+TARGET_PER_LATTICE = 1.1
+TARGET_VS_BEFORE = 0.95
+
+#: timed in a subprocess, in the tree given as its first argument: N = 16 shared rules
+STEPS_PER_S = """
+import sys, time
+sys.path.insert(0, sys.argv[1])
+import numba, numpy as np, gymnasium as gym
+import seg_env
+assert seg_env.__file__.startswith(sys.argv[1]), seg_env.__file__
+numba.set_num_threads(min(2, numba.config.NUMBA_NUM_THREADS))
+env_id, n, steps = sys.argv[3], int(sys.argv[4]), int(sys.argv[2])
+envs = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point")
+envs.reset(seed=0)
+actions = np.random.default_rng(0).uniform(-1, 1, (steps, n, 5)).astype(np.float32)
+for a in actions[:20]:
+    envs.step(a)
+t0 = time.perf_counter()
+for a in actions:
+    envs.step(a)
+print(len(actions) * n / (time.perf_counter() - t0))
+"""
+
+
+def per_substep(envs, actions: np.ndarray) -> float:
+    """Seconds per sub-step (summed over the lattices) over ``actions``."""
+    beds = envs.unwrapped.beds
+    substeps = 0
+    t0 = time.perf_counter()
+    for a in actions:
+        envs.step(a)
+        substeps += int(beds.stats[:, 0].sum())
+    return (time.perf_counter() - t0) / max(substeps, 1)
+
+
+def per_lattice_table(steps: int, repeats: int) -> None:
+    import gymnasium as gym
+    import numba
+
+    import seg_env  # noqa: F401
+
+    numba.set_num_threads(min(2, numba.config.NUMBA_NUM_THREADS))
+    rng = np.random.default_rng(1)
+    shared = gym.make_vec(ENV_ID, num_envs=N, vectorization_mode="vector_entry_point")
+    own = gym.make_vec(ENV_ID, num_envs=N, vectorization_mode="vector_entry_point")
+    for i in range(N):
+        own.unwrapped.set_rules(i, {"restitution": 0.3 + 0.4 * i / N, "friction": 0.1 * (i % 3),
+                                    "angle_of_repose": 18.0 + i},
+                                {"edge_ratio": 0.2 + 0.03 * i})  # fmt: skip
+    actions = rng.uniform(-1, 1, (steps, N, 5)).astype(np.float32)
+    for envs in (shared, own):
+        envs.reset(seed=0)
+        per_substep(envs, actions[:20])
+    times: dict[str, list[float]] = {"shared": [], "own": []}
+    for _ in range(repeats):
+        for name, envs in (("shared", shared), ("own", own)):
+            envs.reset(seed=0)
+            times[name].append(per_substep(envs, actions))
+    ratio = float(np.median(np.divide(times["own"], times["shared"])))
+    print(f"| rules (N = {N}, `rigid`) | µs per sub-step | / shared |\n| --- | ---: | ---: |")
+    print(f"| shared | {np.median(times['shared']) * 1e6:.2f} | 1.00x |")
+    print(f"| one set per lattice | {np.median(times['own']) * 1e6:.2f} | {ratio:.2f}x |")
+    print(f"target: one set per lattice at most {TARGET_PER_LATTICE}x shared (medians of "
+          f"{repeats} interleaved repeats)\n")  # fmt: skip
+
+
+def rate_in(tree: Path, steps: int) -> float:
+    env = {**os.environ, "PYTHONPATH": str(tree)}
+    out = subprocess.run([sys.executable, "-c", STEPS_PER_S, str(tree), str(steps), ENV_ID,
+                          str(N)],
+                         capture_output=True, text=True, env=env, cwd=tree, check=True)  # fmt: skip
+    return float(out.stdout.split()[-1])
+
+
+def before_table(steps: int, repeats: int) -> None:
+    with tempfile.TemporaryDirectory() as tmp:
+        old = Path(tmp) / "before"
+        made = subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "--detach", str(old),
+                               BASE], capture_output=True, text=True)  # fmt: skip
+        if made.returncode != 0:
+            print(f"(the comparison with {BASE} needs the git history: {made.stderr.strip()})")
+            return
+        try:
+            rate_in(old, 20)  # compile both once
+            rate_in(ROOT, 20)
+            rates: dict[str, list[float]] = {"before": [], "now": []}
+            for _ in range(repeats):
+                rates["before"].append(rate_in(old, steps))
+                rates["now"].append(rate_in(ROOT, steps))
+        finally:
+            subprocess.run(["git", "-C", str(ROOT), "worktree", "remove", "--force", str(old)],
+                           capture_output=True)  # fmt: skip
+    ratio = float(np.median(np.divide(rates["now"], rates["before"])))
+    print(f"| shared rules, N = {N} | steps/s | / before |\n| --- | ---: | ---: |")
+    print(f"| before rules per lattice ({BASE}) | {np.median(rates['before']):.0f} | 1.00x |")
+    print(f"| now | {np.median(rates['now']):.0f} | {ratio:.2f}x |")
+    print(
+        f"target: now at least {TARGET_VS_BEFORE}x before (medians of {repeats} interleaved "
+        "repeats, each in a subprocess)"
+    )
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--steps", type=int, default=300, help="vector steps per measure")
+    parser.add_argument("--repeats", type=int, default=5)
+    args = parser.parse_args()
+    per_lattice_table(args.steps, args.repeats)
+    before_table(args.steps, args.repeats)
+
+
+if __name__ == "__main__":
+    main()

@@ -19,15 +19,17 @@ from seg_env.envs.env import VibratoryBedEnv
 from seg_env.envs.registry import ENV_IDS, env_kwargs_of, newest_ids, task_of
 
 
-def resolve_policy(spec: str, env_id: str) -> tuple[Any, str, dict]:
+def resolve_policy(spec: str, env_id: str,
+                   planner_kwargs: dict | None = None) -> tuple[Any, str, dict]:  # fmt: skip
     """A schedule name or a trained model (its ``model.zip`` or run folder) -> (policy, name,
-    env kwargs the policy needs)."""
+    env kwargs the policy needs); ``planner_kwargs``: what an mpc's own envs add (a suite
+    split's start bed)."""
     if spec in available_schedules():
         probe = VibratoryBedEnv(**env_kwargs_of(env_id))
         return make_schedule(spec, probe), spec, {}
     planner = parse_spec(spec)
     if planner is not None:
-        kwargs = env_kwargs_of(env_id)
+        kwargs = {**env_kwargs_of(env_id), **(planner_kwargs or {})}
         policy = MPC(kwargs.pop("task"), env_kwargs=kwargs, **planner)
         return policy, policy.name, {}
     spec = str(shipped_folder(spec))
@@ -85,24 +87,33 @@ def check_policy(spec: str) -> None:
 
 
 def policy_task(spec: str, env_id: str, seeds: list[int], max_cycles: int,
-                record: tuple[int, ...] = ()) -> list:  # fmt: skip
+                record: tuple[int, ...] = (), split: Any = None) -> list:  # fmt: skip
     """One task of a benchmark: ``spec`` on one chunk of seeds, in one native vector env;
-    the episodes of the seeds in ``record`` keep their trajectories."""
-    policy, name, env_kwargs = resolve_policy(spec, env_id)
+    the episodes of the seeds in ``record`` keep their trajectories. ``split``: a suite's
+    split (``seg_env.agents.suites.Split``), whose env changes and disturbances apply."""
+    planner_kwargs = split.planner_kwargs() if split is not None else None
+    policy, name, env_kwargs = resolve_policy(spec, env_id, planner_kwargs)
     set_threads()  # again: loading a model imports torch
-    return harness.run_policy(policy, name, {**env_kwargs_of(env_id), **env_kwargs}, seeds,
-                              max_cycles, record=record)  # fmt: skip
+    if split is not None:  # the split's env, seen through the model's observation and action
+        env_kwargs = {k: v for k, v in env_kwargs.items() if k in ("obs", "action")}
+        env_kwargs.update(split.env_kwargs())
+    kwargs = {**env_kwargs_of(env_id), **env_kwargs}
+    disturbances = split.disturbances if split is not None else ()
+    return harness.run_policy(policy, name, kwargs, seeds, max_cycles, record=record,
+                              disturbances=disturbances)  # fmt: skip
 
 
 def run_benchmark(env_id: str, policies: list[str], seeds: list[int], max_cycles: int,
-                  out: Path, on: Backend = LOCAL) -> tuple[list[dict], list[Path]]:  # fmt: skip
+                  out: Path, on: Backend = LOCAL,
+                  split: Any = None) -> tuple[list[dict], list[Path]]:  # fmt: skip
     """Every policy on ``seeds``: one task per (policy, chunk of seeds), on ``on``; the
-    rows and files in the order of ``policies`` and seeds, whatever order the tasks end in."""
+    rows and files in the order of ``policies`` and seeds, whatever order the tasks end in.
+    ``split``: a suite's split whose env changes and disturbances apply."""
     task_of(env_id)
     for spec in policies:
         check_policy(spec)
     # the first seed's episodes keep their trajectories: the lift-profile picture draws them
-    tasks = [(spec, env_id, chunk, max_cycles, tuple(seeds[:1])) for spec in policies
+    tasks = [(spec, env_id, chunk, max_cycles, tuple(seeds[:1]), split) for spec in policies
              for chunk in chunks(seeds)]  # fmt: skip
     parts = run_tasks(policy_task, tasks, on, desc="benchmark")
     per_chunk = len(chunks(seeds))
@@ -113,13 +124,14 @@ def run_benchmark(env_id: str, policies: list[str], seeds: list[int], max_cycles
         rows.append(harness.summarise(result, max_cycles))
     rows.sort(key=lambda r: -r["_return"])
     harness.add_gaps(rows)
-    title = (
-        f"{env_id}: {len(seeds)} evaluation seeds ({seeds[0]}..{seeds[-1]}), {max_cycles} cycles"
-    )
+    which = "evaluation seeds" if split is None else f"seeds of split {split.name}"
+    title = f"{env_id}: {len(seeds)} {which} ({seeds[0]}..{seeds[-1]}), {max_cycles} cycles"
     return rows, harness.write_results(episodes, rows, out, title)
 
 
 def cmd_benchmark(args: argparse.Namespace) -> int:
+    if args.suite is not None:
+        return benchmark_suite(args)
     policies = [p for spec in args.policies or available_schedules(args.env)
                 for p in mpc_specs(spec, args, both=True)]  # fmt: skip
     seeds = chosen_seeds(args)
@@ -131,6 +143,29 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
         rows, written = run_benchmark(args.env, policies, seeds, args.max_cycles, out, on)
     print(harness.markdown_table(rows))
     print(f"wrote {', '.join(str(p) for p in written)}")
+    return 0
+
+
+def benchmark_suite(args: argparse.Namespace) -> int:
+    """``benchmark --suite``: every baseline (or ``--policies``) on every split."""
+    from seg_env.agents.suites import baselines, load_suite, run_suite
+
+    suite = load_suite(args.suite)
+    if args.seed_list is not None:
+        raise ValueError("--seed-list: a suite fixes its seeds; give --seeds N (the first N of "
+                         "each split)")  # fmt: skip
+    policies = ([p for spec in args.policies for p in mpc_specs(spec, args, both=True)]
+                if args.policies else baselines(suite, args.mpc_k, args.mpc_h))  # fmt: skip
+    for spec in policies:
+        check_policy(spec)
+    on = backend.from_args(args)
+    if on.kind == "ray":
+        backend.connect(on)
+    out = Path(args.out or Path("runs") / "suites" / suite.name)
+    with cache.resumable(fresh=args.fresh):
+        text, written = run_suite(suite, policies, args.seeds, args.max_cycles, out, on)
+    print(text)
+    print(f"wrote {written[0]} and {len(written) - 1} files of the splits")
     return 0
 
 
@@ -234,10 +269,32 @@ def cmd_train(args: argparse.Namespace) -> int:
     from seg_env.agents import ppo
 
     task_of(args.env)
-    name = f"ppo_{args.env.split('/')[-1]}_s{args.seed}"
+    overrides, env_seed, label = None, None, ""
+    if args.suite is not None:
+        from seg_env.agents.suites import load_suite
+
+        suite = load_suite(args.suite)
+        split = suite.train
+        if split.disturbances:
+            raise ValueError(f"--suite: {suite.name}'s train split has disturbances, which "
+                             "training on the SB3 adapter does not apply")  # fmt: skip
+        if task_of(args.env) != suite.task:
+            raise ValueError(f"--env: got {args.env!r}, but suite {suite.name} is of the "
+                             f"{suite.task} task")  # fmt: skip
+        overrides = {"env_kwargs": split.env_kwargs()}
+        # env i of training seed s starts at seed start + 1000 s + i, inside the train split
+        env_seed = split.seeds.start + 1000 * args.seed
+        if args.seed < 0 or env_seed + 999 > split.seeds.stop - 1:
+            last = len(split.seeds) // 1000 - 1
+            raise ValueError(f"--seed: got {args.seed}, expected 0..{last} for suite "
+                             f"{suite.name} (its train seeds {split.seeds.start}.."
+                             f"{split.seeds.stop - 1}, 1000 a seed)")  # fmt: skip
+        label = f"_{suite.name}"
+    name = f"ppo_{args.env.split('/')[-1]}{label}_s{args.seed}"
     out = Path(args.out or Path("runs") / name)
     result = ppo.train(args.env, out, timesteps=args.timesteps, seed=args.seed,
-                       config=args.config or ppo.CONFIG, progress=True)  # fmt: skip
+                       config=args.config or ppo.CONFIG, progress=True, overrides=overrides,
+                       env_seed=env_seed)  # fmt: skip
     rate = result["timesteps"] / result["seconds"]
     print(f"trained {result['timesteps']} timesteps in {result['seconds']:.1f} s "
           f"({rate:.0f}/s); saved to {out}/model.zip with config.yml")  # fmt: skip
@@ -283,7 +340,10 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     train.add_argument("--timesteps", type=positive, help="total timesteps (unset: the "
                        "config's n_timesteps)")  # fmt: skip
     train.add_argument("--seed", type=int, default=0, help="training seed")
-    train.add_argument("--out", help="output folder (unset: runs/ppo_<env>_s<seed>)")
+    train.add_argument("--out", help="output folder (unset: runs/ppo_<env>[_<suite>]_s<seed>)")
+    train.add_argument("--suite", help="train on this generalisation suite's train split (a "
+                       "bundled suite, configs/suites/, or a suite file): its rules, start bed "
+                       "and seeds")  # fmt: skip
     train.set_defaults(run=cmd_train)
     evaluate = add_command(sub, "evaluate", "episode statistics of one policy")
     evaluate.add_argument("policy", help=policies_help())
@@ -306,7 +366,11 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     add_seeds(bench, 32, evaluation, seed_list=True)
     bench.add_argument("--max-cycles", type=positive, default=200,
                        help="cycles per episode (the tasks' horizon is 200)")  # fmt: skip
-    bench.add_argument("--out", help="output folder (unset: runs/benchmark/<env>)")
+    bench.add_argument("--out", help="output folder (unset: runs/benchmark/<env>, or "
+                       "runs/suites/<suite> with --suite)")  # fmt: skip
+    bench.add_argument("--suite", help="score every baseline (or --policies) on every split of "
+                       "this generalisation suite, with the first --seeds seeds of each; writes "
+                       "suite.md (normalised scores, the generalisation gap)")  # fmt: skip
     add_mpc_options(bench)
     backend.add_options(bench)
     add_long_run(bench)

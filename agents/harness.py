@@ -63,11 +63,16 @@ NOT_IN_CSV = ("s_trace", "trajectory")
 
 
 def run_policy(policy: Any, name: str, env_kwargs: dict, seeds: list[int], max_cycles: int,
-               record: Collection[int] = ()) -> list[Episode]:  # fmt: skip
+               record: Collection[int] = (),
+               disturbances: tuple | list = ()) -> list[Episode]:  # fmt: skip
     """Run ``policy`` (a schedule or an SB3 model: anything with ``predict``) once per seed;
-    the episodes of the seeds in ``record`` keep their whole trajectory (``Episode.trajectory``)."""
-    venv = VibratoryBedVectorEnv(num_envs=len(seeds), max_episode_steps=max_cycles,
-                                 **env_kwargs)  # fmt: skip
+    the episodes of the seeds in ``record`` keep their whole trajectory (``Episode.trajectory``).
+    ``disturbances``: the vector wrappers the policy acts through (``seg_env.agents.suites.wrap``;
+    a planner still reads the envs' exact states, and its actions go through the wrappers)."""
+    from seg_env.agents.suites import wrap
+
+    venv = wrap(VibratoryBedVectorEnv(num_envs=len(seeds), max_episode_steps=max_cycles,
+                                      **env_kwargs), disturbances)  # fmt: skip
     obs, info = venv.reset(seed=seeds)
     kept = [i for i, seed in enumerate(seeds) if seed in set(record)]
     trajectories = {i: {"observations": [obs[i].copy()], "actions": [], "rewards": [],
@@ -87,13 +92,13 @@ def run_policy(policy: Any, name: str, env_kwargs: dict, seeds: list[int], max_c
     starts = np.ones(n, bool)
     while live.any():
         if hasattr(policy, "plan"):  # a planner (agents.mpc) reads the envs' exact states
-            actions = policy.plan(venv, live)
+            actions = policy.plan(venv.unwrapped, live)
         else:
             actions, state = policy.predict(obs, state=state, episode_start=starts,
                                             deterministic=True)  # fmt: skip
         starts = np.zeros(n, bool)
         if trajectories:
-            lifts, _ = venv.lifts(actions)
+            lifts, _ = venv.unwrapped.lifts(actions)
         obs, rewards, terminated, truncated, info = venv.step(actions)
         for i in kept:
             if live[i]:

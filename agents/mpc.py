@@ -25,7 +25,10 @@ Forks either copy the env's random stream (``stream="clairvoyant"``: each fork's
 the env's own under the same actions, an oracle and an upper bound) or draw a fresh one
 (``stream="fresh"``: one stream derived from the env's stream state, the same for all K
 candidates, so they are compared on common random numbers and a decision does not depend on
-which envs share the batch: an honest controller that cannot see the draws to come). The
+which envs share the batch: an honest controller that cannot see the draws to come). A
+clairvoyant fork also keeps the env's rules (an episode's drawn ``randomize`` values, which
+``get_state`` carries); a fresh one plans with the nominal rules of the planner's own env
+kwargs, so it meets the same model mismatch as a learned policy. The
 horizon stops at the episode's end. The mixing end value counts the segregation still to
 pay, not the energy of holding the lift (a bias towards lifts that mix, documented rather
 than fixed).
@@ -132,6 +135,8 @@ class MPC:
                 planner.fork(state, block, keep_stream=True)
             else:  # one fresh stream for all K: common random numbers, batch-independent
                 planner.fork(state, block, keep_stream=False, stream_key=0)
+                # and the nominal rules: an env's drawn ones (randomize) are not seen
+                planner.beds.set_overrides(block)
             seed = int(state["engine"]["rng"][0])
             cand[block] = self.candidates(bank, self._last[i], seed)
             elapsed[block] = venv.elapsed_steps[i]

@@ -85,9 +85,11 @@ def make_vec(env_id: str, n_envs: int, env_kwargs: dict, max_episode_steps: int 
 
 def train(env_id: str, out: Path, timesteps: int | None = None, seed: int = 0,
           config: str | Path = CONFIG, progress: bool = True, eval_freq: int | None = None,
-          overrides: dict[str, Any] | None = None) -> dict[str, Any]:  # fmt: skip
+          overrides: dict[str, Any] | None = None,
+          env_seed: int | None = None) -> dict[str, Any]:  # fmt: skip
     """Train PPO; saves ``model.zip``, ``config.yml`` (resolved, with the seed) and logs.
-    ``overrides`` replace keys of the config's block (``env_kwargs`` is merged)."""
+    ``overrides`` replace keys of the config's block (``env_kwargs`` is merged). ``env_seed``:
+    the training envs' first seeds are ``env_seed + i`` (unset: SB3's ``seed + i``)."""
     from stable_baselines3 import PPO
     from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
     from stable_baselines3.common.vec_env import VecMonitor
@@ -106,6 +108,8 @@ def train(env_id: str, out: Path, timesteps: int | None = None, seed: int = 0,
     kwargs = sb3_kwargs(hyper)
     model = PPO(hyper.get("policy", "MlpPolicy"), venv, seed=seed, device="cpu", verbose=0,
                 tensorboard_log=str(out / "tensorboard"), **kwargs)  # fmt: skip
+    if env_seed is not None:
+        venv.seed(env_seed)  # after PPO's own seeding, which seeds the envs from ``seed``
     every = eval_freq or max(total // (5 * n_envs), 1)
     callbacks = [
         EvalCallback(eval_env, n_eval_episodes=2, eval_freq=every, best_model_save_path=str(out),
@@ -118,6 +122,7 @@ def train(env_id: str, out: Path, timesteps: int | None = None, seed: int = 0,
     seconds = time.perf_counter() - start
     model.save(out / "model.zip")
     resolved = {"env_id": env_id, "algo": "ppo", "seed": seed, "n_timesteps": total,
+                **({"env_seed": env_seed} if env_seed is not None else {}),
                 **{k: v for k, v in hyper.items() if k != "n_timesteps"}}  # fmt: skip
     (out / "config.yml").write_text(yaml.safe_dump(resolved, sort_keys=False))
     return {"timesteps": model.num_timesteps, "seconds": seconds, "out": str(out)}

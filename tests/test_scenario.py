@@ -13,6 +13,7 @@ PAPER = [
     "fig12_no_friction",
     "fig14_medium",
     "fig15_large",
+    "mixing_large",
     "mixing_medium",
     "pile_cone",
     "pile_large",
@@ -21,7 +22,7 @@ PAPER = [
 ]
 
 
-def test_bundled_scenarios_are_the_papers_the_mixing_task_and_the_poured_cone():
+def test_bundled_scenarios_are_the_papers_the_mixing_tasks_and_the_poured_cone():
     assert available_scenarios() == sorted(PAPER)
 
 

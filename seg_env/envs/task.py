@@ -499,5 +499,8 @@ def info_of(info: dict[str, Any], i: int) -> dict[str, Any]:
     """Lattice ``i``'s info as Python scalars (what a single env returns)."""
     out: dict[str, Any] = {}
     for key, value in info.items():
-        out[key] = info_of(value, i) if isinstance(value, dict) else value[i].item()
+        if isinstance(value, dict):
+            out[key] = info_of(value, i)
+        else:  # a numpy scalar as its Python value; an object array's entry as it is
+            out[key] = value[i].item() if isinstance(value[i], np.generic) else value[i]
     return out

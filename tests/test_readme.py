@@ -14,15 +14,20 @@ README_CEILING = 200  # lines; the README aims at 160 and each later addition is
 MODEL_CEILING = 600
 
 
-def test_readme_python_example_runs():
+def test_readme_python_examples_run():
     blocks = re.findall(r"```python\n(.*?)```", README.read_text(), flags=re.S)
-    assert len(blocks) == 1, "README has one Python example"
-    assert len(blocks[0].splitlines()) <= 20
+    assert len(blocks) == 2, "README has two Python examples: the envs, and randomised rules"
+    assert all(len(b.splitlines()) <= 20 for b in blocks)
     namespace: dict = {}
     exec(compile(blocks[0], str(README), "exec"), namespace)
     assert namespace["sim"].cycle == 41
     assert namespace["env"].observation_space.contains(namespace["obs"])
     assert namespace["batch"].shape[0] == 8
+    randomized: dict = {}
+    exec(compile(blocks[1], str(README), "exec"), randomized)
+    falls = randomized["info"]["randomized"]["dynamics"]["fall"]
+    assert len(falls) == 4 and set(falls) <= {"rigid", "unzip"}
+    assert randomized["envs"].unwrapped.beds.rules(0)[0].fall == falls[0]
 
 
 def test_readme_is_short_and_its_first_screen_has_what_a_user_needs():

@@ -163,7 +163,9 @@ def benchmark_suite(args: argparse.Namespace) -> int:
         backend.connect(on)
     out = Path(args.out or Path("runs") / "suites" / suite.name)
     with cache.resumable(fresh=args.fresh):
-        text, written = run_suite(suite, policies, args.seeds, args.max_cycles, out, on)
+        text, written = run_suite(
+            suite, policies, args.seeds, args.max_cycles, out, on, run_benchmark
+        )
     print(text)
     print(f"wrote {written[0]} and {len(written) - 1} files of the splits")
     return 0

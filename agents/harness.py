@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from seg_env.envs.disturbances import wrap
 from seg_env.envs.task import info_of
 from seg_env.envs.vector import VibratoryBedVectorEnv
 
@@ -67,10 +68,9 @@ def run_policy(policy: Any, name: str, env_kwargs: dict, seeds: list[int], max_c
                disturbances: tuple | list = ()) -> list[Episode]:  # fmt: skip
     """Run ``policy`` (a schedule or an SB3 model: anything with ``predict``) once per seed;
     the episodes of the seeds in ``record`` keep their whole trajectory (``Episode.trajectory``).
-    ``disturbances``: the vector wrappers the policy acts through (``seg_env.agents.suites.wrap``;
-    a planner still reads the envs' exact states, and its actions go through the wrappers)."""
-    from seg_env.agents.suites import wrap
-
+    ``disturbances``: the vector wrappers the policy acts through
+    (:func:`seg_env.envs.disturbances.wrap`; a planner still reads the envs' exact states, and
+    its actions go through the wrappers)."""
     venv = wrap(VibratoryBedVectorEnv(num_envs=len(seeds), max_episode_steps=max_cycles,
                                       **env_kwargs), disturbances)  # fmt: skip
     obs, info = venv.reset(seed=seeds)

@@ -30,20 +30,12 @@ from typing import Any
 
 import yaml
 
+from seg_env.envs.disturbances import wrap
 from seg_env.resources import bundled
 
 SUITE_SEED_BASE = 30_000
 SUITE_KEYS = ("description", "task", "train", "validation", "test")
 SPLIT_KEYS = ("seeds", "randomize", "scenario", "disturbances")
-#: a suite's disturbance kinds -> the vector wrappers of seg_env.envs.disturbances
-DISTURBANCES = {
-    "observation_noise": "VectorObservationNoise",
-    "observation_delay": "VectorObservationDelay",
-    "action_lag": "VectorActionLag",
-    "stuck_zone": "VectorStuckZone",
-    "lift_gain": "VectorLiftGain",
-    "drop_columns": "VectorDropColumns",
-}
 
 
 @dataclass(frozen=True)
@@ -192,22 +184,6 @@ def _check_envs(label: str, split: Split, task: str) -> None:
         raise ValueError(f"{label}: {err}") from None
 
 
-def wrap(envs: Any, disturbances: tuple[dict[str, Any], ...] | list) -> Any:
-    """``envs`` inside the vector wrappers of ``disturbances``, the first innermost."""
-    from seg_env.envs import disturbances as module
-
-    for entry in disturbances:
-        if not isinstance(entry, dict) or entry.get("kind") not in DISTURBANCES:
-            raise ValueError(f"disturbances: got {entry!r}, expected {{kind: one of "
-                             f"{list(DISTURBANCES)}, <parameters>}}")  # fmt: skip
-        params = {k: v for k, v in entry.items() if k != "kind"}
-        try:
-            envs = getattr(module, DISTURBANCES[entry["kind"]])(envs, **params)
-        except TypeError as err:
-            raise ValueError(f"disturbances: {entry['kind']}: {err}") from None
-    return envs
-
-
 # ------------------------------------------------------------------ scoring a suite
 
 
@@ -236,13 +212,14 @@ def normalised(episodes: list, policy: str, low: float, top: float) -> tuple[flo
 
 
 def run_suite(suite: Suite, policies: list[str], n_seeds: int, max_cycles: int, out: Path,
-              on: Any) -> tuple[str, list[Path]]:  # fmt: skip
+              on: Any, run_benchmark: Any) -> tuple[str, list[Path]]:  # fmt: skip
     """Every policy on the first ``n_seeds`` seeds of every split (the benchmark protocol per
     split, into ``out/<split>/``), then ``out/suite.md``: each policy's normalised score per
     split (0: random, 1: the clairvoyant mpc, on that split), the in-distribution score (the
-    validation split's) and each test split's generalisation gap (in-distribution minus test)."""
+    validation split's) and each test split's generalisation gap (in-distribution minus test).
+    ``run_benchmark``: :func:`seg_env.agents.cli.run_benchmark` (passed in: the CLI imports
+    this module)."""
     from seg_env.agents import harness
-    from seg_env.agents.cli import run_benchmark
     from seg_env.envs.registry import newest_ids
 
     env_id = newest_ids()[suite.task]

@@ -884,3 +884,28 @@ class VectorDropColumns(_PerEnvVectorWrapper):
         if self._fixed is None and self.resample == "step":
             self._redraw(rows)
         return _drop(obs, self.dropped[rows], self.width, self.fill)
+
+
+#: the disturbances' names in a suite file (seg_env.agents.suites) -> their vector wrappers
+DISTURBANCES = {
+    "observation_noise": VectorObservationNoise,
+    "observation_delay": VectorObservationDelay,
+    "action_lag": VectorActionLag,
+    "stuck_zone": VectorStuckZone,
+    "lift_gain": VectorLiftGain,
+    "drop_columns": VectorDropColumns,
+}
+
+
+def wrap(envs: Any, disturbances: tuple[dict[str, Any], ...] | list) -> Any:
+    """``envs`` inside the vector wrappers of ``disturbances``, the first innermost."""
+    for entry in disturbances:
+        if not isinstance(entry, dict) or entry.get("kind") not in DISTURBANCES:
+            raise ValueError(f"disturbances: got {entry!r}, expected {{kind: one of "
+                             f"{list(DISTURBANCES)}, <parameters>}}")  # fmt: skip
+        params = {k: v for k, v in entry.items() if k != "kind"}
+        try:
+            envs = DISTURBANCES[entry["kind"]](envs, **params)
+        except TypeError as err:
+            raise ValueError(f"disturbances: {entry['kind']}: {err}") from None
+    return envs

@@ -40,7 +40,10 @@ def resolve_policy(spec: str, env_id: str,
 
     config = folder / "config.yml"
     env_kwargs = yaml.safe_load(config.read_text()).get("env_kwargs", {}) if config.exists() else {}
-    return load_model(path), f"ppo:{folder.name}", dict(env_kwargs)
+    # the policy's interface only: the env it is run on is the caller's (a model trained on a
+    # suite's randomized split is evaluated on the env it is given, as every other policy is)
+    return load_model(path), f"ppo:{folder.name}", {k: v for k, v in env_kwargs.items()
+                                                    if k in ("obs", "action")}  # fmt: skip
 
 
 #: Task -> its newest registered id: the CLI's default env.
@@ -95,8 +98,7 @@ def policy_task(spec: str, env_id: str, seeds: list[int], max_cycles: int,
     policy, name, env_kwargs = resolve_policy(spec, env_id, planner_kwargs)
     set_threads()  # again: loading a model imports torch
     if split is not None:  # the split's env, seen through the model's observation and action
-        env_kwargs = {k: v for k, v in env_kwargs.items() if k in ("obs", "action")}
-        env_kwargs.update(split.env_kwargs())
+        env_kwargs = {**env_kwargs, **split.env_kwargs()}
     kwargs = {**env_kwargs_of(env_id), **env_kwargs}
     disturbances = split.disturbances if split is not None else ()
     return harness.run_policy(policy, name, kwargs, seeds, max_cycles, record=record,
@@ -287,10 +289,11 @@ def cmd_train(args: argparse.Namespace) -> int:
         # env i of training seed s starts at seed start + 1000 s + i, inside the train split
         env_seed = split.seeds.start + 1000 * args.seed
         if args.seed < 0 or env_seed + 999 > split.seeds.stop - 1:
-            last = len(split.seeds) // 1000 - 1
-            raise ValueError(f"--seed: got {args.seed}, expected 0..{last} for suite "
-                             f"{suite.name} (its train seeds {split.seeds.start}.."
-                             f"{split.seeds.stop - 1}, 1000 a seed)")  # fmt: skip
+            count = len(split.seeds) // 1000
+            raise ValueError(f"--seed: got {args.seed}, expected one of 0..{count - 1} for suite "
+                             f"{suite.name}: its train seeds {split.seeds.start}.."
+                             f"{split.seeds.stop - 1} give 1000 env seeds to a training seed, "
+                             f"so {count} training seeds")  # fmt: skip
         label = f"_{suite.name}"
     name = f"ppo_{args.env.split('/')[-1]}{label}_s{args.seed}"
     out = Path(args.out or Path("runs") / name)

@@ -97,9 +97,8 @@ def run_policy(policy: Any, name: str, env_kwargs: dict, seeds: list[int], max_c
             actions, state = policy.predict(obs, state=state, episode_start=starts,
                                             deterministic=True)  # fmt: skip
         starts = np.zeros(n, bool)
-        if trajectories:
-            lifts, _ = venv.unwrapped.lifts(actions)
         obs, rewards, terminated, truncated, info = venv.step(actions)
+        lifts = venv.unwrapped.beds.lifts  # the lifts applied, after any actuator disturbance
         for i in kept:
             if live[i]:
                 record_step(trajectories[i], obs[i], actions[i], rewards[i], terminated[i],

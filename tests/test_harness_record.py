@@ -29,3 +29,16 @@ def test_a_recorded_episode_replays_bit_for_bit_in_a_single_env():
         obs, reward, terminated, truncated, info = env.step(action)
         assert np.array_equal(obs, t["observations"][k + 1]) and reward == t["rewards"][k]
         assert info == t["infos"][k + 1] and truncated == t["truncations"][k]
+
+
+def test_the_recorded_lifts_are_those_applied_after_an_actuator_disturbance():
+    from seg_env.agents.schedules import make_schedule
+
+    env_id = ENV_IDS[0]
+    kwargs = env_kwargs_of(env_id)
+    policy = make_schedule("uniform", VibratoryBedEnv(**kwargs))
+    (plain,) = harness.run_policy(policy, "uniform", kwargs, [10000], 3, record=[10000])
+    (weak,) = harness.run_policy(policy, "uniform", kwargs, [10000], 3, record=[10000],
+                                 disturbances=[{"kind": "lift_gain", "gain": 0.3}])  # fmt: skip
+    assert weak.energy < plain.energy
+    assert weak.trajectory["lifts"].sum() < plain.trajectory["lifts"].sum()

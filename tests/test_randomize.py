@@ -125,3 +125,17 @@ def test_the_draws_in_the_observation_vector_equals_sync(mode):
     assert context[0] == ["rigid", "unzip", "synchronous_drop"].index(drawn["dynamics"]["fall"]) / 2
     with pytest.raises(ValueError, match="randomize"):
         ObserveRandomized(VibratoryBedEnv())
+
+
+def test_choices_take_the_fields_type_and_empty_sections_must_be_mappings():
+    spec = {"dynamics": {"restitution": {"choice": [0, 0.5]}, "quiet_substeps": {"fixed": 2}}}
+    envs = gym.make_vec(ENV_IDS[0], num_envs=3, vectorization_mode="vector_entry_point",
+                        randomize=spec)  # fmt: skip
+    _, info = envs.reset(seed=0)
+    drawn = info["randomized"]["dynamics"]
+    assert drawn["restitution"].dtype == np.float64 and drawn["quiet_substeps"].dtype == np.int64
+    rules = [envs.unwrapped.beds.rules(i)[0].restitution for i in range(3)]
+    assert drawn["restitution"].tolist() == rules
+    with pytest.raises(ValueError, match="randomize.dynamics"):
+        parse_randomize({"dynamics": 0})
+    assert parse_randomize({"dynamics": None}).distributions == ()

@@ -388,10 +388,10 @@ STATE_KEYS = ("engine", "np_random", "potential", "scenario")  # and "rules", si
 
 
 def load_rules(batch: BedBatch, rows: Any, state: dict[str, Any]) -> None:
-    """The lattices ``rows`` take a saved state's rules (a state saved before they were kept
-    leaves theirs as they are)."""
-    if "rules" in state:
-        batch.set_rules(rows, *state["rules"])
+    """The lattices ``rows`` take a saved state's rules (a state saved before they were kept:
+    the scenario's)."""
+    rules = state.get("rules", (batch.scenario.dynamics, batch.scenario.container.profile))
+    batch.set_rules(rows, *rules)
 
 
 def check_env_state(state: Any, scenario: Scenario) -> None:

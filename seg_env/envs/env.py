@@ -290,6 +290,8 @@ class VibratoryBedEnv(TaskAttributes, gym.Env):
         arguments take them; ``None``: the scenario's own). Only the rules change: a reset's
         start bed is still poured under the scenario's rules, and the observation and action
         spaces stay. ``get_state`` carries them, so a fork or ``set_state`` takes them along.
+        An env with ``randomize`` sets its rules afresh at every reset (the scenario's, with
+        the draws), and a switch of scenario takes the new scenario's.
         """
         self.beds.set_overrides(0, dynamics, profile)
 

@@ -123,7 +123,8 @@ def parse_randomize(spec: Mapping[str, Any] | str | Path | None,
     bases = {"dynamics": base or Dynamics(), "profile": profile or FrictionProfile()}
     out = []
     for section in SECTIONS:
-        params = spec.get(section) or {}
+        params = spec.get(section)
+        params = {} if params is None else params
         if not isinstance(params, Mapping):
             raise ValueError(f"{where}.{section}: got {params!r}, expected a mapping of "
                              "parameters to distributions")  # fmt: skip
@@ -133,14 +134,15 @@ def parse_randomize(spec: Mapping[str, Any] | str | Path | None,
             label = f"{where}.{section}.{name}"
             if name not in allowed:
                 raise ValueError(f"{label}: unknown parameter, expected one of {list(allowed)}")
-            dist = _distribution(label, params[name], fields[name].type in ("int", int))
+            kind = fields[name].type
+            dist = _distribution(label, params[name], kind in ("int", int))
             for value in _ends(dist):
                 try:
                     dataclasses.replace(bases[section], **{name: value})
                 except (ValueError, TypeError) as err:
                     raise ValueError(f"{label}: {value!r} is refused by the parameter: "
                                      f"{err}") from None  # fmt: skip
-            out.append((section, name, dist))
+            out.append((section, name, _typed(dist, kind)))
     return Randomization(tuple(out))
 
 
@@ -171,6 +173,15 @@ def _distribution(label: str, given: Any, integer: bool) -> Distribution:
         raise ValueError(f"{label}.uniform: got [{low}, {high}], expected whole numbers")
     return Distribution("uniform", (int(low), int(high)) if integer else (float(low), float(high)),
                         integer)  # fmt: skip
+
+
+def _typed(dist: Distribution, kind: Any) -> Distribution:
+    """``dist`` with its choices and fixed value in the field's own type (a float field's
+    ``0`` becomes ``0.0``), so that every draw of a parameter has one type."""
+    if dist.kind == "uniform" or kind not in ("float", float, "int", int):
+        return dist
+    cast = float if kind in ("float", float) else int
+    return dataclasses.replace(dist, values=tuple(cast(v) for v in dist.values))
 
 
 def _ends(dist: Distribution) -> tuple:

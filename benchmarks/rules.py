@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
-#: the last commit before rules per lattice ("Rules per lattice (issue 34, ...)")
+#: the last commit before rules per lattice (the commit "Rules per lattice ..." is its child)
 BASE = "afcca71^"
 ENV_ID = "seg_env/VibratoryMixing-v1"
 N = 16

@@ -104,3 +104,32 @@ def same(a, b) -> bool:
         return a.dtype == b.dtype and a.shape == b.shape and all(map(same, a, b))
     numeric = a.dtype.kind in "biufc"
     return a.dtype == b.dtype and a.shape == b.shape and np.array_equal(a, b, equal_nan=numeric)
+
+
+def random_actions(rng: np.random.Generator, n: int, action: str = "continuous") -> np.ndarray:
+    """``n`` random actions of the 5-zone envs, a little outside the continuous space too."""
+    if action == "continuous":
+        return rng.uniform(-1.1, 1.1, (n, 5)).astype(np.float32)
+    return rng.integers(0, 6, (n, 5))
+
+
+def run_staggered(envs, steps: int, action: str = "continuous", seed: int = 7) -> list:
+    """Random actions, env 0 reset alone (``reset_mask``, with a seed) at step 4 so that the
+    episodes end at different steps; under DISABLED the ended envs are reset through
+    ``reset_mask`` after each step. Every step's and reset's results."""
+    from gymnasium.vector import AutoresetMode
+
+    disabled = envs.metadata["autoreset_mode"] == AutoresetMode.DISABLED
+    rng = np.random.default_rng(seed)
+    first = np.eye(envs.num_envs, dtype=bool)[0]
+    out = [envs.reset(seed=seed)]
+    for k in range(steps):
+        if k == 4:
+            out.append(envs.reset(seed=seed + 50, options={"reset_mask": first}))
+        step = envs.step(random_actions(rng, envs.num_envs, action))
+        out.append(step)
+        ended = step[2] | step[3]
+        if disabled and ended.any():
+            out.append(envs.reset(options={"reset_mask": ended}))
+    envs.close()
+    return out

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from gymnasium.vector import AutoresetMode
 from gymnasium.wrappers import DelayObservation
-from helpers import same
+from helpers import random_actions, run_staggered, same
 
 from seg_env import ENV_IDS
 from seg_env.envs.disturbances import (
@@ -41,31 +41,6 @@ def one_numba_thread():
     numba.set_num_threads(1)
     yield
     numba.set_num_threads(before)
-
-
-def random_actions(rng, n, action):
-    if action == "continuous":
-        return rng.uniform(-1.1, 1.1, (n, 5)).astype(np.float32)
-    return rng.integers(0, 6, (n, 5))
-
-
-def run_staggered(envs, steps, action="continuous", seed=7):
-    """Random actions, env 0 reset alone (``reset_mask``, with a seed) at step 4 so that the
-    episodes end at different steps; under DISABLED the ended envs are reset through
-    ``reset_mask`` after each step. Every step's and reset's results."""
-    disabled = envs.metadata["autoreset_mode"] == AutoresetMode.DISABLED
-    rng = np.random.default_rng(seed)
-    out = [envs.reset(seed=seed)]
-    for k in range(steps):
-        if k == 4:
-            out.append(envs.reset(seed=seed + 50, options={"reset_mask": np.eye(N, dtype=bool)[0]}))
-        step = envs.step(random_actions(rng, N, action))
-        out.append(step)
-        ended = step[2] | step[3]
-        if disabled and ended.any():
-            out.append(envs.reset(options={"reset_mask": ended}))
-    envs.close()
-    return out
 
 
 def sync_of(single, mode, obs="features", action="continuous"):

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 import yaml
 from gymnasium.vector import AutoresetMode
-from helpers import same
+from helpers import run_staggered, same
 
 from seg_env import ENV_IDS
 from seg_env.envs.env import VibratoryBedEnv
@@ -23,18 +23,6 @@ RANDOMIZE = {
 }  # fmt: skip
 
 
-def staggered(envs, steps, seed=5):
-    """Random actions; env 0 reset alone (with a seed) at step 3, so episodes end apart."""
-    rng = np.random.default_rng(seed)
-    out = [envs.reset(seed=seed)]
-    for k in range(steps):
-        if k == 3:
-            out.append(envs.reset(seed=seed + 40, options={"reset_mask": np.eye(3, dtype=bool)[0]}))
-        out.append(envs.step(rng.uniform(-1, 1, (3, 5)).astype(np.float32)))
-    envs.close()
-    return out
-
-
 @pytest.mark.parametrize("env_id", ENV_IDS)
 @pytest.mark.parametrize("mode", [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP])
 def test_randomized_native_vector_env_equals_sync(env_id, mode):
@@ -43,7 +31,7 @@ def test_randomized_native_vector_env_equals_sync(env_id, mode):
                           autoreset_mode=mode, **kwargs)  # fmt: skip
     sync = gym.make_vec(env_id, num_envs=3, vectorization_mode="sync",
                         vector_kwargs={"autoreset_mode": mode}, **kwargs)  # fmt: skip
-    a, b = staggered(native, 18), staggered(sync, 18)
+    a, b = run_staggered(native, 18), run_staggered(sync, 18)
     assert "randomized" in a[0][1] and a[0][1]["_randomized"].all()
     resets = [out for out in a[1:] if len(out) == 5 and "randomized" in out[4]]
     assert resets and not all(r[4]["_randomized"].all() for r in resets), "autoresets drew"
@@ -113,7 +101,7 @@ def test_the_draws_in_the_observation_vector_equals_sync(mode):
                         vector_kwargs={"autoreset_mode": mode}, wrappers=[ObserveRandomized],
                         **kwargs)  # fmt: skip
     assert native.single_observation_space == sync.single_observation_space
-    a, b = staggered(native, 18), staggered(sync, 18)
+    a, b = run_staggered(native, 18), run_staggered(sync, 18)
     for k, (x, y) in enumerate(zip(a, b, strict=True)):
         assert same(x, y), f"output {k} differs"
     env = ObserveRandomized(VibratoryBedEnv(randomize=RANDOMIZE))

@@ -25,7 +25,7 @@ def test_the_bundled_suites_and_their_disjoint_seed_sets():
         assert suite.train and suite.validation and suite.tests
         for split in suite.splits:
             assert split.seeds.start >= SUITE_SEED_BASE
-            assert not any(set(split.seeds) & set(r) for r in HARNESS_RANGES[:0])
+            assert split.seeds.start >= max(r.stop for r in HARNESS_RANGES)
             everything.append((name, split.name, split.seeds))
     for i, (a_suite, a, ra) in enumerate(everything):
         for b_suite, b, rb in everything[i + 1 :]:

@@ -8,7 +8,7 @@ import numba
 import numpy as np
 import pytest
 from gymnasium.vector import AutoresetMode
-from helpers import same
+from helpers import run_staggered, same
 from stable_baselines3.common.vec_env import DummyVecEnv, VecCheckNan, VecMonitor, VecNormalize
 
 from seg_env import ENV_IDS
@@ -45,26 +45,6 @@ def test_native_equals_sync_across_episode_ends(env_id, obs, action):
         assert same(x, y), f"step {k} differs"
 
 
-def run_staggered(envs, steps, disabled, seed=7, n_zones=5):
-    """Random actions, with env 0 reset alone at step 4 (through ``reset_mask``, which every
-    mode takes) so that the envs' episodes end at different steps. ``disabled``: the envs
-    whose episodes ended are reset through ``reset_mask`` after each step, the loop that
-    AutoresetMode.DISABLED asks of its user. Every step's and reset's results."""
-    rng = np.random.default_rng(seed)
-    out = [envs.reset(seed=seed)]
-    for k in range(steps):
-        if k == 4:
-            out.append(envs.reset(seed=seed + 50, options={"reset_mask": np.eye(3, dtype=bool)[0]}))
-        actions = rng.uniform(-1.1, 1.1, (envs.num_envs, n_zones)).astype(np.float32)
-        step = envs.step(actions)
-        out.append(step)
-        ended = step[2] | step[3]
-        if disabled and ended.any():
-            out.append(envs.reset(options={"reset_mask": ended}))
-    envs.close()
-    return out
-
-
 @pytest.mark.parametrize("env_id", ENV_IDS)
 @pytest.mark.parametrize("mode", list(AutoresetMode))
 def test_each_autoreset_mode_equals_sync(env_id, mode):
@@ -74,8 +54,7 @@ def test_each_autoreset_mode_equals_sync(env_id, mode):
     assert native.metadata["autoreset_mode"] == mode
     sync = gym.make_vec(env_id, num_envs=3, vectorization_mode="sync",
                         vector_kwargs={"autoreset_mode": mode}, **kwargs)  # fmt: skip
-    disabled = mode == AutoresetMode.DISABLED
-    a, b = run_staggered(native, 25, disabled), run_staggered(sync, 25, disabled)
+    a, b = run_staggered(native, 25), run_staggered(sync, 25)
     ends = [step[3] for step in a[1:] if len(step) == 5 and step[3].any()]
     assert len(ends) >= 4 and not all(e.all() for e in ends), "staggered ends in the run"
     if mode == AutoresetMode.SAME_STEP:

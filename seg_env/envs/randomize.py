@@ -81,6 +81,11 @@ class Randomization:
 
     distributions: tuple[tuple[str, str, Distribution], ...]
 
+    @property
+    def context_size(self) -> int:
+        """How many numbers :func:`context_of` gives: one per drawn (non-fixed) parameter."""
+        return sum(dist.kind != "fixed" for _, _, dist in self.distributions)
+
     def draw(self, rng: np.random.Generator) -> dict[str, dict[str, Any]]:
         """One episode's values: ``{"dynamics": {...}, "profile": {...}}`` (only the named
         parameters, every section present)."""
@@ -234,7 +239,7 @@ class ObserveRandomized(gym.Wrapper):
     def __init__(self, env: Any) -> None:
         super().__init__(env)
         self.randomization = _randomization(env)
-        k = len(context_of(self.randomization, self.randomization.draw(np.random.default_rng())))
+        k = self.randomization.context_size
         self.observation_space = _context_space(env.observation_space, k)
         self.context = np.zeros(k, np.float32)
 
@@ -257,7 +262,7 @@ class VectorObserveRandomized(VectorWrapper):
     def __init__(self, env: Any) -> None:
         super().__init__(env)
         self.randomization = _randomization(env)
-        k = len(context_of(self.randomization, self.randomization.draw(np.random.default_rng())))
+        k = self.randomization.context_size
         self.single_observation_space = _context_space(env.single_observation_space, k)
         self.observation_space = batch_space(self.single_observation_space, env.num_envs)
         self.context = np.zeros((env.num_envs, k), np.float32)

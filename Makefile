@@ -7,7 +7,7 @@ TORCH_SPEC ?= torch==2.13.0
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: install test lint format demo images bench baselines clean
+.PHONY: install test lint format demo images bench baselines generalisation clean
 
 install: $(STAMP)
 
@@ -52,6 +52,11 @@ bench: install
 # PPO on both tasks and every schedule on the evaluation seeds -> docs/benchmarks.md.
 baselines: install
 	$(PY) -m seg_env.agents.report
+
+# PPO with and without domain randomisation, scored on every split of two generalisation
+# suites -> the "Generalisation" section of docs/benchmarks.md (make baselines keeps it).
+generalisation: install
+	$(PY) -m seg_env.agents.generalisation
 
 format: install
 	$(VENV)/bin/ruff format .

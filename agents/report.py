@@ -37,6 +37,9 @@ from seg_env.envs.task import describe_reward, task_params
 
 ROOT = Path(__file__).resolve().parent.parent
 DOC = ROOT / "docs" / "benchmarks.md"
+#: The first line of the section that `make generalisation` writes (agents/generalisation.py);
+#: this run keeps it, and everything after it, when it rewrites the file.
+GENERALISATION = "## Generalisation"
 TRAINING_SEEDS = (0, 1, 2)
 #: Each lever is one change to the zoo config, trained on seed 0.
 LEVERS: dict[str, dict[str, Any]] = {
@@ -68,19 +71,20 @@ def returns_of(episodes: list, policy: str) -> list[float]:
     return [e.episode_return for e in episodes if e.policy == policy]
 
 
-def train_kept(env_id: str, out: Path, timesteps: int, seed: int,
-               overrides: dict | None = None) -> dict:  # fmt: skip
+def train_kept(env_id: str, out: Path, timesteps: int | None, seed: int,
+               overrides: dict | None = None, env_seed: int | None = None) -> dict:  # fmt: skip
     """:func:`ppo.train` into ``out``, kept in the cache of the enclosing
     :func:`seg_env.cache.resumable`: a restarted ``make baselines`` writes a finished
     training's files back instead of training again."""
 
     def thunk() -> dict:
         result = ppo.train(env_id, out, timesteps=timesteps, seed=seed, progress=False,
-                           overrides=overrides)  # fmt: skip
+                           overrides=overrides, env_seed=env_seed)  # fmt: skip
         files = {p.name: p.read_bytes() for p in sorted(out.iterdir()) if p.is_file()}
         return {"result": result, "files": files}
 
-    key = (env_id, str(out.relative_to(ROOT)), timesteps, seed, overrides)
+    where = str(out.relative_to(ROOT)) if out.is_relative_to(ROOT) else str(out)
+    key = (env_id, where, timesteps, seed, overrides, env_seed)
     kept = cache.cached_call(cache.current(), ppo.train, key, thunk)
     out.mkdir(parents=True, exist_ok=True)
     for name, data in kept["files"].items():
@@ -282,6 +286,14 @@ def section(env_id: str, seeds: list[int], max_cycles: int, on: Backend,
     return text, beats, why
 
 
+def kept_generalisation(text: str, doc: Path) -> str:
+    """``text`` with the generalisation section of ``doc`` (from :data:`GENERALISATION` on,
+    written by `make generalisation`) after it, when ``doc`` has one."""
+    old = doc.read_text() if doc.is_file() else ""
+    _, marker, section = old.partition(GENERALISATION)
+    return text.rstrip("\n") + "\n\n" + marker + section if marker else text
+
+
 def compare(these: list[float], those: list[float]) -> str:
     """``a − b`` of the means with its 95 % CI half-width (paired by seed)."""
     diff = np.asarray(these) - np.asarray(those)
@@ -323,7 +335,7 @@ def main() -> None:
         f"{', '.join(f'`{s}`' for s in SCHEDULES)} (configs/agents/schedules.yaml) and the "
         "tuned ones of `seg-env sweep` (configs/agents/tuned_schedules.yaml).\n\n"
     )
-    DOC.write_text(header + "\n".join(sections) + why)
+    DOC.write_text(kept_generalisation(header + "\n".join(sections) + why, DOC))
     print(f"wrote {DOC} in {minutes:.1f} min")
 
 

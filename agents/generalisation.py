@@ -1,0 +1,306 @@
+"""`make generalisation`: does domain randomisation help PPO out of distribution?
+
+PPO is trained with the zoo config under two conditions, on the same training seeds and env
+seeds (``configs/agents/generalisation.yaml``): ``nominal`` (the scenario's rules, as
+``seg-env train --suite fall_rule`` trains) and ``randomised`` (the material drawn per episode).
+Every model, every schedule and the clairvoyant mpc are then scored on every split of two
+suites (:func:`seg_env.agents.suites.run_suite`, the benchmark protocol per split), and the
+section "Generalisation" of ``docs/benchmarks.md`` is written from those numbers: each
+condition's normalised score per split, the generalisation gaps, and the paired difference
+of the two conditions with its interval, worded by what it shows.
+
+The trainings and every benchmark task are kept in ``runs/cache`` (:func:`seg_env.cache.
+resumable`): an interrupted run goes on where it stopped.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from seg_env import cache
+from seg_env.agents import harness
+from seg_env.agents.report import GENERALISATION, train_kept
+from seg_env.agents.schedules import available_schedules
+from seg_env.agents.suites import Suite, load_suite, run_suite
+from seg_env.backend import Backend
+from seg_env.envs.registry import newest_ids
+from seg_env.resources import bundled
+
+ROOT = Path(__file__).resolve().parent.parent
+CONFIG = bundled("agents", "generalisation.yaml")
+DOC = ROOT / "docs" / "benchmarks.md"
+#: The section's first line; ``make baselines`` keeps everything from it on.
+MARKER = GENERALISATION
+CONFIG_KEYS = ("task", "suites", "training_seeds", "env_seed", "timesteps", "conditions",
+               "evaluation")  # fmt: skip
+EVALUATION_KEYS = ("seeds", "max_cycles", "schedules", "mpc_k", "mpc_h")
+
+
+def load_config(path: str | Path | Any = CONFIG) -> dict[str, Any]:
+    """The run's configuration, checked (a ``ValueError`` names a bad key or value)."""
+    source = Path(path) if isinstance(path, str) else path
+    data = yaml.safe_load(source.read_text()) or {}
+    label = getattr(source, "name", str(source))
+    unknown = set(data) - set(CONFIG_KEYS)
+    missing = [k for k in CONFIG_KEYS if k not in data]
+    if unknown or missing:
+        raise ValueError(f"{label}: got keys {sorted(data)}, expected {list(CONFIG_KEYS)}")
+    if data["task"] not in newest_ids():
+        raise ValueError(f"{label}: task: got {data['task']!r}, expected one of "
+                         f"{sorted(newest_ids())}")  # fmt: skip
+    conditions = data["conditions"]
+    if not isinstance(conditions, dict) or len(conditions) != 2:
+        raise ValueError(f"{label}: conditions: got {conditions!r}, expected two named "
+                         "conditions (without and with randomisation)")  # fmt: skip
+    for name, condition in conditions.items():
+        if not isinstance(condition, dict) or set(condition) - {"randomize"}:
+            raise ValueError(f"{label}: conditions.{name}: got {condition!r}, expected a "
+                             "mapping with at most `randomize`")  # fmt: skip
+    evaluation = data["evaluation"]
+    if not isinstance(evaluation, dict) or set(evaluation) != set(EVALUATION_KEYS):
+        raise ValueError(f"{label}: evaluation: got {evaluation!r}, expected the keys "
+                         f"{list(EVALUATION_KEYS)}")  # fmt: skip
+    seeds = data["training_seeds"]
+    if not (isinstance(seeds, list) and seeds and all(isinstance(s, int) for s in seeds)):
+        raise ValueError(f"{label}: training_seeds: got {seeds!r}, expected a list of integers")
+    return data
+
+
+def suite_of(config: dict[str, Any], name: str) -> Suite:
+    """A suite of the run, checked against the config's task."""
+    suite = load_suite(name)
+    if suite.task != config["task"]:
+        raise ValueError(f"suites: {name} is of the {suite.task} task, expected "
+                         f"{config['task']}")  # fmt: skip
+    return suite
+
+
+def train_condition(config: dict[str, Any], name: str, runs: Path) -> dict[int, dict]:
+    """PPO on every training seed under one condition: ``{seed: result}``, kept in the
+    cache. Training env i of seed s starts at ``env_seed + 1000 s + i``."""
+    env_id = newest_ids()[config["task"]]
+    condition = config["conditions"][name]
+    overrides = {"env_kwargs": {"randomize": condition["randomize"]}} if condition else None
+    out: dict[int, dict] = {}
+    for seed in config["training_seeds"]:
+        folder = runs / f"ppo_{name}_s{seed}"
+        out[seed] = train_kept(env_id, folder, config["timesteps"], seed, overrides,
+                               env_seed=config["env_seed"] + 1000 * seed)  # fmt: skip
+    return out
+
+
+def model_label(name: str, seed: int) -> str:
+    """The harness's name of a condition's model (``ppo:<its run folder>``)."""
+    return f"ppo:ppo_{name}_s{seed}"
+
+
+def condition_scores(episodes: list, policies: list[str], low: float,
+                     top: float) -> np.ndarray:  # fmt: skip
+    """Per evaluation seed, the normalised return averaged over ``policies`` (a condition's
+    training seeds): 0 is random's mean, 1 the clairvoyant mpc's."""
+    scale = top - low if top != low else float("nan")
+    by_seed: dict[int, list[float]] = {}
+    for e in episodes:
+        if e.policy in policies:
+            by_seed.setdefault(e.seed, []).append((e.episode_return - low) / scale)
+    return np.array([np.mean(by_seed[s]) for s in sorted(by_seed)])
+
+
+def split_numbers(folder: Path, config: dict[str, Any]) -> dict[str, Any]:
+    """A split's numbers from its episodes: each condition's mean score (over seeds and
+    evaluation episodes) with the per-training-seed means, the paired difference of the
+    conditions with its 95 % interval, and the best schedule's score."""
+    episodes = harness.read_episodes(folder / "episodes.csv")
+    returns: dict[str, list[float]] = {}
+    for e in episodes:
+        returns.setdefault(e.policy, []).append(e.episode_return)
+    means = {policy: float(np.mean(values)) for policy, values in returns.items()}
+    low = means["random"]
+    top = next(v for k, v in means.items() if k.startswith("mpc:clairvoyant"))
+    scale = top - low if top != low else float("nan")
+    out: dict[str, Any] = {"conditions": {}}
+    per_seed = {}
+    for name in config["conditions"]:
+        labels = [model_label(name, s) for s in config["training_seeds"]]
+        per_seed[name] = condition_scores(episodes, labels, low, top)
+        out["conditions"][name] = {
+            "score": float(per_seed[name].mean()),
+            "by_training_seed": [(means[p] - low) / scale for p in labels],
+        }
+    first, second = list(config["conditions"])
+    out["difference"] = harness.ci95(list(per_seed[second] - per_seed[first]))
+    schedules = {k: v for k, v in means.items() if not k.startswith(("ppo:", "mpc:"))}
+    best = max(schedules, key=schedules.get)
+    out["best_schedule"] = (best, (schedules[best] - low) / scale)
+    return out
+
+
+def verdict(difference: tuple[float, float]) -> str:
+    """What a paired difference (second condition minus first) shows."""
+    mean, half = difference
+    if mean - half > 0:
+        return "helped"
+    if mean + half < 0:
+        return "hurt"
+    return "made no difference beyond the interval"
+
+
+def suite_section(suite: Suite, numbers: dict[str, dict[str, Any]],
+                  config: dict[str, Any]) -> tuple[list[str], list[str]]:  # fmt: skip
+    """A suite's table and its findings (one line per test split)."""
+    first, second = list(config["conditions"])
+    inside = suite.validation.name
+    header = ["split", "role", f"{first}", f"{first}: per training seed", f"{second}",
+              f"{second}: per training seed", f"{second} − {first} (95 % CI)", "shows",
+              "best schedule"]  # fmt: skip
+    lines = [
+        f"### Suite `{suite.name}`: {suite.description}",
+        "",
+        "| " + " | ".join(header) + " |",
+        "| " + " | ".join("---" for _ in header) + " |",
+    ]
+    for split in suite.splits:
+        n = numbers[split.name]
+        cells = []
+        for name in (first, second):
+            c = n["conditions"][name]
+            cells += [f"{c['score']:.2f}", ", ".join(f"{v:.2f}" for v in c["by_training_seed"])]
+        mean, half = n["difference"]
+        best, best_score = n["best_schedule"]
+        lines.append("| " + " | ".join([f"`{split.name}`", split.role, *cells,
+                                         f"{mean:+.2f} ± {half:.2f}", verdict(n["difference"]),
+                                         f"`{best}` {best_score:.2f}"]) + " |")  # fmt: skip
+    gaps = ["", "| generalisation gap (validation − test) | " + " | ".join(
+        f"`{t.name}`" for t in suite.tests) + " |",
+        "| --- | " + " | ".join("---:" for _ in suite.tests) + " |"]  # fmt: skip
+    for name in (first, second):
+        row = [numbers[inside]["conditions"][name]["score"]
+               - numbers[t.name]["conditions"][name]["score"] for t in suite.tests]  # fmt: skip
+        gaps.append(f"| {name} | " + " | ".join(f"{g:+.2f}" for g in row) + " |")
+    findings = []
+    for split in suite.tests:
+        n = numbers[split.name]
+        mean, half = n["difference"]
+        a = n["conditions"][first]["score"]
+        b = n["conditions"][second]["score"]
+        shows = verdict(n["difference"])
+        findings.append(f"- `{suite.name}` / `{split.name}`: randomisation {shows}"
+                        f" ({first} {a:.2f}, {second} {b:.2f}; difference {mean:+.2f} ± "
+                        f"{half:.2f}).")  # fmt: skip
+    return lines + gaps, findings
+
+
+def run(config: dict[str, Any], runs: Path, on: Backend) -> tuple[str, float]:
+    """Train both conditions, score every split of every suite; the section's text and the
+    wall time in minutes."""
+    started = time.perf_counter()
+    env_id = newest_ids()[config["task"]]
+    evaluation = config["evaluation"]
+    trained = {name: train_condition(config, name, runs) for name in config["conditions"]}
+    train_s = time.perf_counter() - started
+    schedules = evaluation["schedules"]
+    schedules = available_schedules(env_id) if schedules == "all" else list(schedules)
+    if "random" not in schedules:
+        schedules = ["random", *schedules]
+    models = [str(runs / f"ppo_{name}_s{seed}") for name in config["conditions"]
+              for seed in config["training_seeds"]]  # fmt: skip
+    oracle = f"mpc:clairvoyant:{evaluation['mpc_k']}:{evaluation['mpc_h']}"
+    policies = [*schedules, *models, oracle]
+    tables, findings = [], []
+    for name in config["suites"]:
+        suite = suite_of(config, name)
+        out = runs / "suites" / suite.name
+        run_suite(suite, policies, evaluation["seeds"], evaluation["max_cycles"], out, on,
+                  _run_benchmark())  # fmt: skip
+        numbers = {split.name: split_numbers(out / split.name, config) for split in suite.splits}
+        table, found = suite_section(suite, numbers, config)
+        tables += [*table, ""]
+        findings += found
+    minutes = (time.perf_counter() - started) / 60
+    first, second = list(config["conditions"])
+    randomize = config["conditions"][second].get("randomize")
+    steps = next(iter(trained[first].values()))["timesteps"]
+    helped = [f for f in findings if "randomisation helped" in f]
+    not_helped = [f for f in findings if "randomisation helped" not in f]
+    summary = (
+        f"Randomisation helped on {len(helped)} of the {len(findings)} test splits"
+        + (f" and did not help on {len(not_helped)}" if not_helped else "")
+        + "."
+    )
+    text = "\n".join(
+        [
+            MARKER,
+            "",
+            f"Written by `make generalisation` (`python -m seg_env.agents.generalisation`, "
+            f"configs/agents/generalisation.yaml) in **{minutes:.0f} minutes** on this 2-core "
+            f"machine (training {train_s / 60:.0f} min). {env_id}: PPO with the zoo config, "
+            f"{steps:,} timesteps, training seeds {config['training_seeds']}, under two "
+            f"conditions that differ only in the rules their episodes draw: `{first}` (the "
+            f"scenario's rules) and `{second}` (randomize {randomize}). Both use the same env "
+            f"seeds ({config['env_seed']} + 1000 s + i, the `fall_rule` suite's train split). "
+            f"Each split: its first {evaluation['seeds']} seeds, {evaluation['max_cycles']} "
+            f"cycles; scores are normalised on the split from `random`'s mean return (0) to "
+            f"the clairvoyant mpc's (`{oracle}`, 1). A condition's score is the mean over its "
+            f"{len(config['training_seeds'])} models and the split's episodes; the difference "
+            f"is {second} − {first}, paired by evaluation seed (each seed's score averaged over "
+            "the training seeds), with its 95 % interval over the evaluation seeds; it does not "
+            "count the spread between training seeds, which the per-seed columns show. A gap "
+            "is the validation split's score minus a test split's. Each split's full benchmark "
+            "(every policy, median, IQM, plots) is in `runs/generalisation/suites/`.",
+            "",
+            *tables,
+            "What the numbers show:",
+            "",
+            *findings,
+            "",
+            summary,
+            "",
+        ]
+    )
+    return text, minutes
+
+
+def _run_benchmark() -> Any:
+    from seg_env.agents.cli import run_benchmark
+
+    return run_benchmark
+
+
+def write_section(doc: Path, text: str) -> None:
+    """Replace the generalisation section of ``doc`` (everything from :data:`MARKER` on) with
+    ``text``, or append it."""
+    old = doc.read_text() if doc.is_file() else ""
+    head = old.split(MARKER, 1)[0].rstrip("\n")
+    doc.write_text((head + "\n\n" if head else "") + text)
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--config", default=None, help="a run file (default: the bundled "
+                        "configs/agents/generalisation.yaml)")  # fmt: skip
+    parser.add_argument("--runs", default=str(ROOT / "runs" / "generalisation"),
+                        help="where the models and the splits' benchmarks go")  # fmt: skip
+    parser.add_argument("--doc", default=str(DOC), help="the file whose section is written")
+    parser.add_argument("--threads", type=int, default=2, help="numba threads per task")
+    parser.add_argument("--fresh", action="store_true", help="train and evaluate everything "
+                        "again instead of taking finished runs from the cache")  # fmt: skip
+    args = parser.parse_args(argv)
+    config = load_config(args.config if args.config else CONFIG)
+    for name in config["suites"]:
+        suite_of(config, name)  # a bad suite fails before any training
+    runs = Path(args.runs).resolve()
+    with cache.resumable(fresh=args.fresh, folder=runs.parent / "cache"):
+        text, minutes = run(config, runs, Backend("local", threads=args.threads))
+    write_section(Path(args.doc), text)
+    print(text)
+    print(f"wrote the generalisation section of {args.doc} in {minutes:.1f} min")
+
+
+if __name__ == "__main__":
+    main()

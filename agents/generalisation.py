@@ -135,6 +135,12 @@ def split_numbers(folder: Path, config: dict[str, Any]) -> dict[str, Any]:
         }
     first, second = list(config["conditions"])
     out["difference"] = harness.ci95(list(per_seed[second] - per_seed[first]))
+    # the same difference paired by training seed (both conditions train on the same seeds),
+    # its interval over the training seeds: the spread between trainings counts here
+    by_seed = [b - a for a, b in zip(out["conditions"][first]["by_training_seed"],
+                                     out["conditions"][second]["by_training_seed"],
+                                     strict=True)]  # fmt: skip
+    out["seed_difference"] = harness.ci95(by_seed)
     schedules = {k: v for k, v in means.items() if not k.startswith(("ppo:", "mpc:"))}
     best = max(schedules, key=schedules.get)
     out["best_schedule"] = (best, (schedules[best] - low) / scale)
@@ -142,13 +148,13 @@ def split_numbers(folder: Path, config: dict[str, Any]) -> dict[str, Any]:
 
 
 def verdict(difference: tuple[float, float]) -> str:
-    """What a paired difference (second condition minus first) shows."""
+    """What a difference (second condition minus first) with its interval shows."""
     mean, half = difference
     if mean - half > 0:
         return "helped"
     if mean + half < 0:
         return "hurt"
-    return "made no difference beyond the interval"
+    return "no difference beyond the interval"
 
 
 def suite_section(suite: Suite, numbers: dict[str, dict[str, Any]],
@@ -157,8 +163,8 @@ def suite_section(suite: Suite, numbers: dict[str, dict[str, Any]],
     first, second = list(config["conditions"])
     inside = suite.validation.name
     header = ["split", "role", f"{first}", f"{first}: per training seed", f"{second}",
-              f"{second}: per training seed", f"{second} − {first} (95 % CI)", "shows",
-              "best schedule"]  # fmt: skip
+              f"{second}: per training seed", f"{second} − {first}: over training seeds",
+              "shows", "over evaluation seeds", "best schedule"]  # fmt: skip
     lines = [
         f"### Suite `{suite.name}`: {suite.description}",
         "",
@@ -172,9 +178,12 @@ def suite_section(suite: Suite, numbers: dict[str, dict[str, Any]],
             c = n["conditions"][name]
             cells += [f"{c['score']:.2f}", ", ".join(f"{v:.2f}" for v in c["by_training_seed"])]
         mean, half = n["difference"]
+        seed_mean, seed_half = n["seed_difference"]
         best, best_score = n["best_schedule"]
         lines.append("| " + " | ".join([f"`{split.name}`", split.role, *cells,
-                                         f"{mean:+.2f} ± {half:.2f}", verdict(n["difference"]),
+                                         f"{seed_mean:+.2f} ± {seed_half:.2f}",
+                                         verdict(n["seed_difference"]),
+                                         f"{mean:+.2f} ± {half:.2f}: {verdict(n['difference'])}",
                                          f"`{best}` {best_score:.2f}"]) + " |")  # fmt: skip
     gaps = ["", "| generalisation gap (validation − test) | " + " | ".join(
         f"`{t.name}`" for t in suite.tests) + " |",
@@ -186,13 +195,19 @@ def suite_section(suite: Suite, numbers: dict[str, dict[str, Any]],
     findings = []
     for split in suite.tests:
         n = numbers[split.name]
-        mean, half = n["difference"]
+        mean, half = n["seed_difference"]
+        e_mean, e_half = n["difference"]
         a = n["conditions"][first]["score"]
         b = n["conditions"][second]["score"]
-        shows = verdict(n["difference"])
-        findings.append(f"- `{suite.name}` / `{split.name}`: randomisation {shows}"
-                        f" ({first} {a:.2f}, {second} {b:.2f}; difference {mean:+.2f} ± "
-                        f"{half:.2f}).")  # fmt: skip
+        spread = max(max(c["by_training_seed"]) - min(c["by_training_seed"])
+                     for c in n["conditions"].values())  # fmt: skip
+        more = " (more than the difference)" if spread > abs(mean) else ""
+        findings.append(f"- `{suite.name}` / `{split.name}`: randomisation: "
+                        f"{verdict(n['seed_difference'])} ({first} {a:.2f}, {second} {b:.2f}; "
+                        f"difference {mean:+.2f} ± {half:.2f} over the training seeds; "
+                        f"{e_mean:+.2f} ± {e_half:.2f} over the evaluation seeds: "
+                        f"{verdict(n['difference'])}; one condition's training seeds "
+                        f"spread by up to {spread:.2f}{more}).")  # fmt: skip
     return lines + gaps, findings
 
 
@@ -226,8 +241,8 @@ def run(config: dict[str, Any], runs: Path, on: Backend) -> tuple[str, float]:
     first, second = list(config["conditions"])
     randomize = config["conditions"][second].get("randomize")
     steps = next(iter(trained[first].values()))["timesteps"]
-    helped = [f for f in findings if "randomisation helped" in f]
-    not_helped = [f for f in findings if "randomisation helped" not in f]
+    helped = [f for f in findings if "randomisation: helped" in f]
+    not_helped = [f for f in findings if "randomisation: helped" not in f]
     summary = (
         f"Randomisation helped on {len(helped)} of the {len(findings)} test splits"
         + (f" and did not help on {len(not_helped)}" if not_helped else "")
@@ -247,11 +262,13 @@ def run(config: dict[str, Any], runs: Path, on: Backend) -> tuple[str, float]:
             f"Each split: its first {evaluation['seeds']} seeds, {evaluation['max_cycles']} "
             f"cycles; scores are normalised on the split from `random`'s mean return (0) to "
             f"the clairvoyant mpc's (`{oracle}`, 1). A condition's score is the mean over its "
-            f"{len(config['training_seeds'])} models and the split's episodes; the difference "
-            f"is {second} − {first}, paired by evaluation seed (each seed's score averaged over "
-            "the training seeds), with its 95 % interval over the evaluation seeds; it does not "
-            "count the spread between training seeds, which the per-seed columns show. A gap "
-            "is the validation split's score minus a test split's. Each split's full benchmark "
+            f"{len(config['training_seeds'])} models and the split's episodes. The difference "
+            f"{second} − {first} is taken twice: paired by training seed (both conditions "
+            "train with the same seeds), with its 95 % interval (Student t) over the training "
+            "seeds, which counts the spread between trainings, and decides what a row shows; "
+            "and paired by evaluation seed (each seed's score averaged over the training seeds),"
+            " with its interval over the evaluation seeds, which does not. A gap is the "
+            "validation split's score minus a test split's. Each split's full benchmark "
             "(every policy, median, IQM, plots) is in `runs/generalisation/suites/`.",
             "",
             *tables,

@@ -28,5 +28,5 @@ evaluation:
   seeds: 16 # the first 16 seeds of every split
   max_cycles: 200
   schedules: all # every schedule of the task (or a list); random is always among them
-  mpc_k: 16 # the clairvoyant mpc, each split's score of 1
+  mpc_k: 32 # the clairvoyant mpc (the benchmark protocol's K and H), each split's score of 1
   mpc_h: 10

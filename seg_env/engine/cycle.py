@@ -7,7 +7,7 @@ from numba import njit
 
 from seg_env.codes import FALL_LOWEST_FIRST, FALL_RIGID, FALL_UNZIP
 from seg_env.engine.fall import substep, substep_rigid
-from seg_env.engine.jit import KERNEL
+from seg_env.engine.jit import KERNEL, LEAF
 from seg_env.engine.lift import even_lift, lift_bed
 
 
@@ -25,17 +25,32 @@ def settle(quiet_substeps, max_substeps, lat, tab, prm, scr):
     """Sub-steps until no particle is active (at rest: absorbing), ``quiet_substeps`` sub-steps
     in a row move nothing, or ``max_substeps`` is reached; returns
     ``(substeps, moves, at_rest)``."""
-    owner = lat[0]
+    heads, tails, woken = queues(lat[0], tab)
+    return settle_in(quiet_substeps, max_substeps, lat, tab, prm, scr, heads, tails, woken)
+
+
+@njit(**KERNEL)
+def queues(owner, tab):
+    """The rigid fall's scratch: its queues by lowest row (``heads``, ``tails``: (2, H), -1)
+    and the particles one move wakes (``woken``)."""
+    heads = np.full((2, owner.shape[0]), -1, np.int32)
+    tails = np.full((2, owner.shape[0]), -1, np.int32)
+    woken = np.empty(6 * tab[4].shape[3], np.int32)
+    return heads, tails, woken
+
+
+@njit(**LEAF)
+def settle_in(quiet_substeps, max_substeps, lat, tab, prm, scr, heads, tails, woken):
+    """:func:`settle` with its scratch given: compiled without reference counting, which a
+    kernel that allocates pays on every array of every sub-step's call."""
     counters = lat[1]
     awake = scr[3]
     quiet = 0
     moves = 0
     n = 0
     at_rest = False
-    awake[:] = 1  # the lift (or a new state) may have changed any support
-    heads = np.full((2, owner.shape[0]), -1, np.int32)  # rigid fall: queues by lowest row
-    tails = np.full((2, owner.shape[0]), -1, np.int32)
-    woken = np.empty(6 * tab[4].shape[3], np.int32)
+    for p in range(awake.shape[0]):  # the lift (or a new state) may have changed any support
+        awake[p] = 1
     while n < max_substeps:
         counters[1] += 1
         n_active, n_moved = substep_any(lat, tab, prm, scr, counters[1], heads, tails, woken)
@@ -66,6 +81,7 @@ def tap_cycle(lift, lat, tab, prm, scr):
     even_lift(lift, rng, rows)
     lifted, rows_lost = lift_bed(owner, centre, kind, vdir, speed, cells, ncells, extent, rows,
                                  scr[4])  # fmt: skip
-    n, moves, at_rest = settle(prm[4], prm[5], lat, tab, prm, scr)
+    heads, tails, woken = queues(owner, tab)
+    n, moves, at_rest = settle_in(prm[4], prm[5], lat, tab, prm, scr, heads, tails, woken)
     counters[0] += 1
     return n, moves, at_rest, lifted, rows_lost

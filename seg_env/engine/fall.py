@@ -166,8 +166,9 @@ def substep(owner, counters, centre, kind, vdir, speed, rng, cells, ncells, lead
         if step < 0:
             v = blocker_speed(p, d, owner, centre, kind, vdir, speed, lead, nlead)
             if single:
-                collide_single(p, d, owner, centre, kind, vdir, speed, rng, mass, restitution,
-                               friction, v)  # fmt: skip
+                impact = max(speed[p] - v, 0)
+                vdir[p], speed[p] = collide_single(owner, kind, mass, rng, p, r, c, d, impact,
+                                                   restitution, friction)  # fmt: skip
             else:
                 collide(p, d, owner, centre, kind, vdir, speed, rng, lead, nlead, ncells, mass,
                         restitution, friction, v)  # fmt: skip
@@ -410,8 +411,26 @@ def substep_rigid(owner, counters, centre, kind, vdir, speed, rng, cells, ncells
         which = 1 - which
     for i in range(n_visited):  # the blockers' speeds before any collision of this sub-step
         p = active[i]
-        if (flags[p] & MOVED) == 0 and vdir[p] != REST:
-            link[p] = blocker_speed(p, vdir[p], owner, centre, kind, vdir, speed, lead, nlead)
+        d = vdir[p]
+        if (flags[p] & MOVED) != 0 or d == REST:
+            continue
+        if ncells[kind[p]] != 1:
+            link[p] = blocker_speed(p, d, owner, centre, kind, vdir, speed, lead, nlead)
+            continue
+        v = 0  # blocker_speed of a single cell: its SW and SE neighbours, read here
+        if d == FALL or d == SW or d == SE:
+            r = centre[p, 0]
+            c = centre[p, 1]
+            par = r & 1
+            if d != SE:
+                o = owner[r - 1, c - 1 + par]
+                if o >= 0 and (vdir[o] == FALL or vdir[o] == SW or vdir[o] == SE):
+                    v = speed[o]
+            if d != SW:
+                o = owner[r - 1, c + par]
+                if o >= 0 and (vdir[o] == FALL or vdir[o] == SW or vdir[o] == SE):
+                    v = max(v, speed[o])
+        link[p] = v
     n_active = n_moved
     for i in range(n_visited):
         p = active[i]
@@ -435,8 +454,9 @@ def substep_rigid(owner, counters, centre, kind, vdir, speed, rng, cells, ncells
         if d == FALL and speed[p] == 0:
             vdir[p] = REST
         elif ncells[kind[p]] == 1:  # blocked (else it would have been queued again)
-            collide_single(p, d, owner, centre, kind, vdir, speed, rng, mass, restitution,
-                           friction, link[p])  # fmt: skip
+            vdir[p], speed[p] = collide_single(owner, kind, mass, rng, p, centre[p, 0],
+                                               centre[p, 1], d, max(speed[p] - link[p], 0),
+                                               restitution, friction)  # fmt: skip
         else:
             collide(p, d, owner, centre, kind, vdir, speed, rng, lead, nlead, ncells, mass,
                     restitution, friction, link[p])  # fmt: skip

@@ -54,6 +54,21 @@ def target_state(owner, pending, cells, ncells, extent, p, t, par, r, c, rows):
 
 
 @njit(**LEAF)
+def target_single(owner, pending, p, r, c, rows, top):
+    """:func:`target_state` of a single-cell particle (its one cell is its centre; ``top``:
+    its highest row after the lift). Two arrays, not five: each array handed to a helper
+    costs the call a dozen words."""
+    if top >= owner.shape[0]:
+        return TARGET_HELD
+    o = owner[r + rows, c]
+    if o == VOID or o == p:
+        return TARGET_FREE
+    if o < 0 or not pending[o]:
+        return TARGET_HELD
+    return TARGET_WAIT
+
+
+@njit(**LEAF)
 def lift_to(owner, centre, vdir, speed, cells, ncells, p, t, par, r, c, rows):
     """Move particle ``p`` (kind ``t``, centre ``(r, c)``, row parity ``par``) up ``rows``."""
     for k in range(ncells[t]):
@@ -119,25 +134,40 @@ def lift_bed(owner, centre, kind, vdir, speed, cells, ncells, extent, lift, orde
             want = lift[c - 1]
             got = 0
             first = want  # the largest lift still to try
+            single = ncells[t] == 1  # its one cell, moved here (no helper handed arrays)
+            high = r + extent[t, par, 1]
             if want > 0 and not waiting_ends:
-                state = target_state(owner, pending, cells, ncells, extent, p, t, par, r, c,
-                                     want)  # fmt: skip
+                if single:
+                    state = target_single(owner, pending, p, r, c, want, high + want)
+                else:
+                    state = target_state(owner, pending, cells, ncells, extent, p, t, par, r,
+                                         c, want)  # fmt: skip
                 if state == TARGET_WAIT:
                     continue  # the particles in the way will still move
                 if state == TARGET_FREE:
-                    lift_to(owner, centre, vdir, speed, cells, ncells, p, t, par, r, c, want)
                     got = want
                 first = want - 2
             # cut back: the largest lift, two rows at a time, that lands on free cells (a cell
             # of a particle still to be lifted counts as taken: no more waiting for it)
             rows = first if got == 0 else 0
             while rows > 0:
-                if target_state(owner, pending, cells, ncells, extent, p, t, par, r, c,
-                                rows) == TARGET_FREE:  # fmt: skip
-                    lift_to(owner, centre, vdir, speed, cells, ncells, p, t, par, r, c, rows)
+                if single:
+                    state = target_single(owner, pending, p, r, c, rows, high + rows)
+                else:
+                    state = target_state(owner, pending, cells, ncells, extent, p, t, par, r,
+                                         c, rows)  # fmt: skip
+                if state == TARGET_FREE:
                     got = rows
                     break
                 rows -= 2
+            if got > 0 and single:
+                owner[r, c] = VOID
+                owner[r + got, c] = p
+                centre[p, 0] = r + got
+                vdir[p] = REST  # held: it falls once unsupported
+                speed[p] = 0
+            elif got > 0:
+                lift_to(owner, centre, vdir, speed, cells, ncells, p, t, par, r, c, got)
             pending[p] = False
             n_pending -= 1
             progress = True

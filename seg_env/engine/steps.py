@@ -374,11 +374,11 @@ def blocker_speed(p, d, owner, centre, kind, vdir, speed, lead, nlead):
 
 
 @njit(**LEAF)
-def collide_single(p, d, owner, centre, kind, vdir, speed, rng, mass, restitution, friction,
-                   v_block):  # fmt: skip
-    """:func:`collide` of a single-cell particle, from its blockers (SW and SE for FALL)."""
-    r = centre[p, 0]
-    c = centre[p, 1]
+def collide_single(owner, kind, mass, rng, p, r, c, d, impact, restitution, friction):
+    """:func:`collide` of a single-cell particle ``p`` at ``(r, c)`` hitting its blockers (SW
+    and SE for FALL) at speed ``impact`` (its speed less :func:`blocker_speed`, at least 0);
+    returns its new ``(direction, speed)``. Four arrays, not seven: each array handed to a
+    helper costs the call a dozen words."""
     if d == FALL:
         o1 = owner[r - 1, c - 1 + (r & 1)]
         o2 = owner[r - 1, c + (r & 1)]
@@ -388,9 +388,8 @@ def collide_single(p, d, owner, centre, kind, vdir, speed, rng, mass, restitutio
         o2 = VOID
     m1 = mass[kind[o1]] if o1 >= 0 else 0.0
     m2 = mass[kind[o2]] if o2 >= 0 else 0.0
-    vdir[p], speed[p] = rebound_single(max(speed[p] - v_block, 0), mass[kind[p]], max(m1, m2),
-                                       o1 == WALL or o2 == WALL, d, restitution, friction,
-                                       rng)  # fmt: skip
+    return rebound_single(impact, mass[kind[p]], max(m1, m2), o1 == WALL or o2 == WALL, d,
+                          restitution, friction, rng)  # fmt: skip
 
 
 @njit(inline="always", **LEAF)

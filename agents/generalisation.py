@@ -25,6 +25,7 @@ import yaml
 
 from seg_env import cache
 from seg_env.agents import harness
+from seg_env.agents.cli import run_benchmark
 from seg_env.agents.report import GENERALISATION, train_kept
 from seg_env.agents.schedules import available_schedules
 from seg_env.agents.suites import Suite, load_suite, run_suite
@@ -232,7 +233,7 @@ def run(config: dict[str, Any], runs: Path, on: Backend) -> tuple[str, float]:
         suite = suite_of(config, name)
         out = runs / "suites" / suite.name
         run_suite(suite, policies, evaluation["seeds"], evaluation["max_cycles"], out, on,
-                  _run_benchmark())  # fmt: skip
+                  run_benchmark)  # fmt: skip
         numbers = {split.name: split_numbers(out / split.name, config) for split in suite.splits}
         table, found = suite_section(suite, numbers, config)
         tables += [*table, ""]
@@ -258,7 +259,8 @@ def run(config: dict[str, Any], runs: Path, on: Backend) -> tuple[str, float]:
             f"{steps:,} timesteps, training seeds {config['training_seeds']}, under two "
             f"conditions that differ only in the rules their episodes draw: `{first}` (the "
             f"scenario's rules) and `{second}` (randomize {randomize}). Both use the same env "
-            f"seeds ({config['env_seed']} + 1000 s + i, the `fall_rule` suite's train split). "
+            f"seeds: training env i of training seed s starts at {config['env_seed']} + 1000 s "
+            "+ i. "
             f"Each split: its first {evaluation['seeds']} seeds, {evaluation['max_cycles']} "
             f"cycles; scores are normalised on the split from `random`'s mean return (0) to "
             f"the clairvoyant mpc's (`{oracle}`, 1). A condition's score is the mean over its "
@@ -269,7 +271,7 @@ def run(config: dict[str, Any], runs: Path, on: Backend) -> tuple[str, float]:
             "and paired by evaluation seed (each seed's score averaged over the training seeds),"
             " with its interval over the evaluation seeds, which does not. A gap is the "
             "validation split's score minus a test split's. Each split's full benchmark "
-            "(every policy, median, IQM, plots) is in `runs/generalisation/suites/`.",
+            f"(every policy, median, IQM, plots) is in `{shown(runs / 'suites')}/`.",
             "",
             *tables,
             "What the numbers show:",
@@ -283,10 +285,9 @@ def run(config: dict[str, Any], runs: Path, on: Backend) -> tuple[str, float]:
     return text, minutes
 
 
-def _run_benchmark() -> Any:
-    from seg_env.agents.cli import run_benchmark
-
-    return run_benchmark
+def shown(path: Path) -> str:
+    """``path`` relative to the repository when it lies in it."""
+    return str(path.relative_to(ROOT)) if path.is_relative_to(ROOT) else str(path)
 
 
 def write_section(doc: Path, text: str) -> None:

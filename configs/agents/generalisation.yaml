@@ -7,8 +7,8 @@
 task: mixing
 suites: [fall_rule, material]
 training_seeds: [0, 1, 2]
-# training env i of training seed s starts at env_seed + 1000 s + i: the fall_rule suite's
-# train split (50000..59999), as `seg-env train --suite fall_rule --seed s` starts it
+# training env i of training seed s starts at env_seed + 1000 s + i: here inside the fall_rule
+# suite's train split (50000..59999), as `seg-env train --suite fall_rule --seed s` starts it
 env_seed: 50000
 timesteps: null # null: the zoo config's n_timesteps
 conditions:

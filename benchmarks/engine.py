@@ -5,9 +5,10 @@ Prints, measured in this one run on one core: cycles/s of `Simulation.run_cycle`
 the same figures for a bare numba kernel that only reads every cell and its six neighbours for
 the same number of sub-steps, and the ratio of the two; the cycles/s of the first release's
 fall (the frozen copy `benchmarks/frozen/kernels_first_release.py`, rigid, `fall_jitter` 0.01)
-on the same bed, and today's default against it; the same for the paper's synchronous update. Rounds
-are interleaved; medians. Then the cold start: a fresh process with an empty numba cache
-building `Simulation(...)` and running its first cycle.
+on the same bed, and today's default against it, on `fig14_medium` and `fig15_large`; the
+same for the paper's synchronous update. Rounds are interleaved; medians. Then the cold start:
+a fresh process with an empty numba cache building `Simulation(...)` and running its first
+cycle; and a cycle of `fig14_medium` sub-step by sub-step (:func:`cycle_anatomy`).
 """
 
 from __future__ import annotations
@@ -25,6 +26,9 @@ import numpy as np
 from numba import njit
 
 from seg_env import Simulation, load_scenario
+from seg_env.engine.args import kernel_args
+from seg_env.engine.cycle import queues, substep_any, tap_cycle
+from seg_env.engine.lift import even_lift, lift_bed
 from seg_env.engine.state import Workspace
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "frozen"))
@@ -34,6 +38,7 @@ TARGET_CYCLES_PER_S = 3000  # per core; the aim is 5000
 TARGET_RATIO = 3.0  # engine time / bare-kernel time; the aim is 1.5
 TARGET_COLD_S = 30.0
 TARGET_VS_FIRST_RELEASE = 0.8  # today's default fall / the first release's, cycles/s
+GOAL_VS_FIRST_RELEASE = 2.5  # the speed goal, on fig14_medium and fig15_large
 
 
 @njit(cache=True)
@@ -78,8 +83,9 @@ class FirstReleaseFall:
             )  # fmt: skip
 
 
-def measure(cycles: int, rounds: int, seed: int, fall: str | None = None) -> dict:
-    scenario = load_scenario("fig14_medium")
+def measure(cycles: int, rounds: int, seed: int, fall: str | None = None,
+            name: str = "fig14_medium") -> dict:  # fmt: skip
+    scenario = load_scenario(name)
     if fall is not None:
         scenario = dataclasses.replace(
             scenario, dynamics=dataclasses.replace(scenario.dynamics, fall=fall)
@@ -122,6 +128,81 @@ def measure(cycles: int, rounds: int, seed: int, fall: str | None = None) -> dic
     }
 
 
+def cycle_anatomy(n_states: int = 40, repeats: int = 3) -> list[tuple]:
+    """A cycle of ``fig14_medium`` (its wall-friction profile) sub-step by sub-step, from
+    ``n_states`` successive states of a run: per sub-step index, how many of the cycles reach
+    it, the mean awake, active and moved particles, and the time of the cycle cut off after
+    that many sub-steps (``max_substeps``), so that successive differences are each
+    sub-step's cost (index 0: the lift and the call alone). Rows: ``(k, reached, awake,
+    active, moved, us)``."""
+    sim = Simulation("fig14_medium", seed=0)
+    sim.run(20)
+    states = []
+    for _ in range(n_states):
+        sim.run_cycle()
+        states.append(sim.get_state())
+    lift = sim.default_lift()
+    work = sim._work  # noqa: SLF001 (the kernels' scratch of this simulation)
+    lat, tab, prm, scr = kernel_args(sim.state, work, work.tables, sim.scenario.dynamics)
+    owner, counters, centre, kind, vdir, speed, rng = lat
+    heads, tails, woken = queues(owner, tab)
+    seen: dict[int, list[tuple[int, int, int]]] = {}
+    for state in states:  # the counts, a sub-step at a time
+        sim.set_state(state)
+        rows = np.empty_like(lift)
+        even_lift(lift, rng, rows)
+        lift_bed(owner, centre, kind, vdir, speed, tab[0], tab[1], tab[6], rows, scr[4])
+        scr[3][:] = 1
+        quiet, k = 0, 0
+        while k < prm[5]:
+            counters[1] += 1
+            awake = int(scr[3].sum())
+            n_active, n_moved = substep_any(lat, tab, prm, scr, counters[1], heads, tails, woken)
+            k += 1
+            seen.setdefault(k, []).append((awake, n_active, n_moved))
+            if n_active == 0:
+                break
+            quiet = quiet + 1 if n_moved == 0 else 0
+            if quiet >= prm[4]:
+                break
+
+    def cut_off(k: int) -> float:
+        """The cut-off cycle's CPU time: per state the least of the repeats, then the mean."""
+        capped = (*prm[:5], k, *prm[6:])
+        best = np.full(len(states), np.inf)
+        for _ in range(repeats):
+            for i, state in enumerate(states):
+                sim.set_state(state)
+                t0 = time.thread_time()
+                tap_cycle(lift, lat, tab, capped, scr)
+                best[i] = min(best[i], time.thread_time() - t0)
+        return float(best.mean()) * 1e6
+
+    cut_off(1)  # warm
+    out = [(0, len(states), 0.0, 0.0, 0.0, cut_off(0))]
+    for k in sorted(seen):
+        a, n, m = np.mean(seen[k], axis=0)
+        out.append((k, len(seen[k]), a, n, m, cut_off(k)))
+    return out
+
+
+def print_anatomy(rows: list[tuple]) -> None:
+    print(
+        "\nA cycle of fig14_medium sub-step by sub-step (40 successive states, the cycle "
+        "cut off after k sub-steps; µs: the cut-off cycle's CPU time, the least of 3 repeats "
+        "per state, the mean over the states):\n"
+    )
+    print("| sub-step k | cycles reaching it | awake | active | moved | µs up to k | µs of k |")
+    print("| ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
+    previous = None
+    for k, reached, awake, active, moved, us in rows:
+        step = "" if previous is None else f"{us - previous:.1f}"
+        label = "0 (the lift)" if k == 0 else str(k)
+        print(f"| {label} | {reached} | {awake:.0f} | {active:.0f} | {moved:.0f} | {us:.1f} | "
+              f"{step} |")  # fmt: skip
+        previous = us
+
+
 def cold_start() -> float:
     code = (
         "import time; t=time.perf_counter(); from seg_env import Simulation; "
@@ -153,7 +234,13 @@ def main() -> None:
         ("the first release's fall (frozen copy): cycles/s",
          f"{m['first_release_cycles_per_s']:.0f}", ""),
         ("today's default / the first release's, cycles/s", f"{m['vs_first_release']:.3f}x",
-         f">= {TARGET_VS_FIRST_RELEASE}x"),
+         f">= {TARGET_VS_FIRST_RELEASE}x; goal >= {GOAL_VS_FIRST_RELEASE}x"),
+    ]  # fmt: skip
+    large = measure(args.cycles, args.rounds, seed=0, name="fig15_large")
+    rows += [
+        ("fig15_large: engine cycles/s", f"{large['cycles_per_s']:.0f}", ""),
+        ("fig15_large: today's default / the first release's", f"{large['vs_first_release']:.3f}x",
+         f"goal >= {GOAL_VS_FIRST_RELEASE}x"),
     ]  # fmt: skip
     sync = measure(args.cycles, args.rounds, seed=0, fall="synchronous")
     rows += [
@@ -167,6 +254,7 @@ def main() -> None:
     print("| measure | value | target |\n| --- | ---: | --- |")
     for name, value, target in rows:
         print(f"| {name} | {value} | {target} |")
+    print_anatomy(cycle_anatomy())
 
 
 if __name__ == "__main__":

@@ -64,6 +64,29 @@ def test_a_tiny_run_writes_the_section_and_resumes(tmp_path, capsys):
     capsys.readouterr()
 
 
+def test_an_interrupted_run_goes_on_where_it_stopped(tmp_path, monkeypatch, capsys):
+    config = tiny_config(tmp_path)
+    argv = ["--config", str(config), "--runs", str(tmp_path / "runs" / "g"), "--doc",
+            str(tmp_path / "b.md"), "--threads", "1"]  # fmt: skip
+    monkeypatch.setenv(cache.STOP_AFTER, "3")  # two trainings and one benchmark task
+    cache.COMPUTED[0] = 0
+    with pytest.raises(cache.StoppedForTestError):
+        generalisation.main(argv)
+    assert not (tmp_path / "b.md").exists()
+    monkeypatch.delenv(cache.STOP_AFTER)
+    cache.COMPUTED[0] = 0
+    generalisation.main(argv)
+    resumed = cache.COMPUTED[0]
+    fresh = ["--config", str(config), "--runs", str(tmp_path / "runs2" / "g"), "--doc",
+             str(tmp_path / "b2.md"), "--threads", "1"]  # fmt: skip
+    cache.COMPUTED[0] = 0
+    generalisation.main(fresh)  # the same run in one go, from an empty cache
+    assert resumed == cache.COMPUTED[0] - 3
+    assert (tmp_path / "b.md").read_text().split("### Suite")[1:] == (
+        (tmp_path / "b2.md").read_text().split("### Suite")[1:])  # fmt: skip
+    capsys.readouterr()
+
+
 def test_make_baselines_keeps_the_section(tmp_path):
     doc = tmp_path / "benchmarks.md"
     doc.write_text("# old baselines\n\n## Generalisation\n\nthe section\n")

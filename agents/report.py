@@ -333,7 +333,8 @@ def main() -> None:
         f"`docs/images/` and the PPO models into `agents/models/`. The whole run took "
         f"**{minutes:.0f} minutes** on this 2-core machine. Schedules: "
         f"{', '.join(f'`{s}`' for s in SCHEDULES)} (configs/agents/schedules.yaml) and the "
-        "tuned ones of `seg-env sweep` (configs/agents/tuned_schedules.yaml).\n\n"
+        "tuned ones of `seg-env sweep` (configs/agents/tuned_schedules.yaml). The last "
+        "section, Generalisation, is `make generalisation`'s (this command keeps it).\n\n"
     )
     DOC.write_text(kept_generalisation(header + "\n".join(sections) + why, DOC))
     print(f"wrote {DOC} in {minutes:.1f} min")

@@ -132,24 +132,14 @@ def lift_bed(owner, centre, kind, vdir, speed, cells, ncells, extent, lift, orde
             t = kind[p]
             par = r & 1
             want = lift[c - 1]
-            got = 0
-            first = want  # the largest lift still to try
             single = ncells[t] == 1  # its one cell, moved here (no helper handed arrays)
             high = r + extent[t, par, 1]
-            if want > 0 and not waiting_ends:
-                if single:
-                    state = target_single(owner, pending, p, r, c, want, high + want)
-                else:
-                    state = target_state(owner, pending, cells, ncells, extent, p, t, par, r,
-                                         c, want)  # fmt: skip
-                if state == TARGET_WAIT:
-                    continue  # the particles in the way will still move
-                if state == TARGET_FREE:
-                    got = want
-                first = want - 2
-            # cut back: the largest lift, two rows at a time, that lands on free cells (a cell
-            # of a particle still to be lifted counts as taken: no more waiting for it)
-            rows = first if got == 0 else 0
+            # the full lift first, then cut back two rows at a time to the largest that lands
+            # on free cells; at the full lift a particle still to be lifted in the way makes
+            # this one wait for the next pass (once the waiting ends, it counts as taken)
+            got = 0
+            waits = False
+            rows = want
             while rows > 0:
                 if single:
                     state = target_single(owner, pending, p, r, c, rows, high + rows)
@@ -159,7 +149,12 @@ def lift_bed(owner, centre, kind, vdir, speed, cells, ncells, extent, lift, orde
                 if state == TARGET_FREE:
                     got = rows
                     break
+                if state == TARGET_WAIT and rows == want and not waiting_ends:
+                    waits = True  # the particles in the way will still move
+                    break
                 rows -= 2
+            if waits:
+                continue
             if got > 0 and single:
                 owner[r, c] = VOID
                 owner[r + got, c] = p

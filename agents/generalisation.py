@@ -16,6 +16,7 @@ resumable`): an interrupted run goes on where it stopped.
 from __future__ import annotations
 
 import argparse
+import os
 import time
 from pathlib import Path
 from typing import Any
@@ -26,9 +27,9 @@ import yaml
 from seg_env import cache
 from seg_env.agents import harness
 from seg_env.agents.cli import run_benchmark
-from seg_env.agents.report import GENERALISATION, train_kept
+from seg_env.agents.report import GENERALISATION, split_at_generalisation, train_kept
 from seg_env.agents.schedules import available_schedules
-from seg_env.agents.suites import Suite, load_suite, run_suite
+from seg_env.agents.suites import SUITE_SEED_BASE, Suite, load_suite, run_suite
 from seg_env.backend import Backend
 from seg_env.envs.registry import newest_ids
 from seg_env.resources import bundled
@@ -48,29 +49,91 @@ def load_config(path: str | Path | Any = CONFIG) -> dict[str, Any]:
     source = Path(path) if isinstance(path, str) else path
     data = yaml.safe_load(source.read_text()) or {}
     label = getattr(source, "name", str(source))
+    if not isinstance(data, dict):
+        raise ValueError(f"{label}: got {data!r}, expected a mapping with {list(CONFIG_KEYS)}")
     unknown = set(data) - set(CONFIG_KEYS)
     missing = [k for k in CONFIG_KEYS if k not in data]
     if unknown or missing:
         raise ValueError(f"{label}: got keys {sorted(data)}, expected {list(CONFIG_KEYS)}")
-    if data["task"] not in newest_ids():
+    if not isinstance(data["task"], str) or data["task"] not in newest_ids():
         raise ValueError(f"{label}: task: got {data['task']!r}, expected one of "
                          f"{sorted(newest_ids())}")  # fmt: skip
+    suites = data["suites"]
+    if not (isinstance(suites, list) and suites and all(isinstance(x, str) for x in suites)):
+        raise ValueError(f"{label}: suites: got {suites!r}, expected a list of suite names or "
+                         "files")  # fmt: skip
+    seeds = data["training_seeds"]
+    if not (isinstance(seeds, list) and seeds and all(_count(x, 0) for x in seeds)
+            and len(set(seeds)) == len(seeds)):  # fmt: skip
+        raise ValueError(f"{label}: training_seeds: got {seeds!r}, expected distinct integers "
+                         ">= 0")  # fmt: skip
+    if not _count(data["env_seed"], SUITE_SEED_BASE):
+        raise ValueError(f"{label}: env_seed: got {data['env_seed']!r}, expected an integer >= "
+                         f"{SUITE_SEED_BASE} (a suite's seeds)")  # fmt: skip
+    if data["timesteps"] is not None and not _count(data["timesteps"], 1):
+        raise ValueError(f"{label}: timesteps: got {data['timesteps']!r}, expected null (the zoo "
+                         "config's) or a positive integer")  # fmt: skip
     conditions = data["conditions"]
     if not isinstance(conditions, dict) or len(conditions) != 2:
         raise ValueError(f"{label}: conditions: got {conditions!r}, expected two named "
                          "conditions (without and with randomisation)")  # fmt: skip
-    for name, condition in conditions.items():
-        if not isinstance(condition, dict) or set(condition) - {"randomize"}:
-            raise ValueError(f"{label}: conditions.{name}: got {condition!r}, expected a "
-                             "mapping with at most `randomize`")  # fmt: skip
+    for i, (name, condition) in enumerate(conditions.items()):
+        if not isinstance(condition, dict) or set(condition) != ({"randomize"} if i else set()):
+            wanted = ("`{randomize: ...}` (the second condition randomises)" if i
+                      else "`{}` (the first condition is the scenario's rules)")  # fmt: skip
+            raise ValueError(f"{label}: conditions.{name}: got {condition!r}, expected {wanted}")
+        if i:
+            _check_randomize(label, name, condition["randomize"], data["task"])
     evaluation = data["evaluation"]
     if not isinstance(evaluation, dict) or set(evaluation) != set(EVALUATION_KEYS):
         raise ValueError(f"{label}: evaluation: got {evaluation!r}, expected the keys "
                          f"{list(EVALUATION_KEYS)}")  # fmt: skip
-    seeds = data["training_seeds"]
-    if not (isinstance(seeds, list) and seeds and all(isinstance(s, int) for s in seeds)):
-        raise ValueError(f"{label}: training_seeds: got {seeds!r}, expected a list of integers")
+    for key in ("seeds", "max_cycles", "mpc_k", "mpc_h"):
+        if not _count(evaluation[key], 1):
+            raise ValueError(f"{label}: evaluation.{key}: got {evaluation[key]!r}, expected a "
+                             "positive integer")  # fmt: skip
+    schedules = evaluation["schedules"]
+    if schedules != "all" and not (isinstance(schedules, list)
+                                   and all(isinstance(x, str) for x in schedules)):  # fmt: skip
+        raise ValueError(f"{label}: evaluation.schedules: got {schedules!r}, expected `all` or a "
+                         "list of schedule names")  # fmt: skip
     return data
+
+
+def _count(value: Any, least: int) -> bool:
+    """``value`` is an integer (not a bool) of at least ``least``."""
+    return isinstance(value, int) and not isinstance(value, bool) and value >= least
+
+
+def _check_randomize(label: str, name: str, spec: Any, task: str) -> None:
+    """The randomised condition's ``randomize``, checked by the env before any training."""
+    from seg_env.envs.registry import env_kwargs_of
+    from seg_env.envs.vector import VibratoryBedVectorEnv
+
+    try:
+        VibratoryBedVectorEnv(num_envs=1, **{**env_kwargs_of(newest_ids()[task]),
+                                             "randomize": spec})  # fmt: skip
+    except ValueError as err:
+        raise ValueError(f"{label}: conditions.{name}: {err}") from None
+
+
+def check_training_seeds(config: dict[str, Any], suites: list[Suite]) -> None:
+    """The training envs' seeds (``env_seed + 1000 s + i``, i below 1000) overlap no validation
+    or test split of the scored suites."""
+    for seed in config["training_seeds"]:
+        first = config["env_seed"] + 1000 * seed
+        for suite in suites:
+            for split in suite.splits:
+                if (
+                    split.role != "train"
+                    and first < split.seeds.stop
+                    and split.seeds.start <= (first + 999)
+                ):
+                    raise ValueError(
+                        f"env_seed: training seed {seed}'s env seeds {first}..{first + 999} "
+                        f"overlap suite {suite.name}'s {split.name} split "
+                        f"({split.seeds.start}..{split.seeds.stop - 1})"
+                    )
 
 
 def suite_of(config: dict[str, Any], name: str) -> Suite:
@@ -142,9 +205,10 @@ def split_numbers(folder: Path, config: dict[str, Any]) -> dict[str, Any]:
                                      out["conditions"][second]["by_training_seed"],
                                      strict=True)]  # fmt: skip
     out["seed_difference"] = harness.ci95(by_seed)
-    schedules = {k: v for k, v in means.items() if not k.startswith(("ppo:", "mpc:"))}
-    best = max(schedules, key=schedules.get)
-    out["best_schedule"] = (best, (schedules[best] - low) / scale)
+    schedules = {k: v for k, v in means.items()
+                 if not k.startswith(("ppo:", "mpc:")) and k != "random"}  # fmt: skip
+    best = max(schedules, key=schedules.get) if schedules else None
+    out["best_schedule"] = (best, (schedules[best] - low) / scale) if best else ("—", np.nan)
     return out
 
 
@@ -254,8 +318,9 @@ def run(config: dict[str, Any], runs: Path, on: Backend) -> tuple[str, float]:
             MARKER,
             "",
             f"Written by `make generalisation` (`python -m seg_env.agents.generalisation`, "
-            f"configs/agents/generalisation.yaml) in **{minutes:.0f} minutes** on this 2-core "
-            f"machine (training {train_s / 60:.0f} min). {env_id}: PPO with the zoo config, "
+            f"configs/agents/generalisation.yaml) in **{minutes:.0f} minutes** on this "
+            f"{os.cpu_count()}-core machine (training {train_s / 60:.0f} min). {env_id}: PPO "
+            "with the zoo config, "
             f"{steps:,} timesteps, training seeds {config['training_seeds']}, under two "
             f"conditions that differ only in the rules their episodes draw: `{first}` (the "
             f"scenario's rules) and `{second}` (randomize {randomize}). Both use the same env "
@@ -269,7 +334,9 @@ def run(config: dict[str, Any], runs: Path, on: Backend) -> tuple[str, float]:
             "train with the same seeds), with its 95 % interval (Student t) over the training "
             "seeds, which counts the spread between trainings, and decides what a row shows; "
             "and paired by evaluation seed (each seed's score averaged over the training seeds),"
-            " with its interval over the evaluation seeds, which does not. A gap is the "
+            " with its interval over the evaluation seeds, which does not. A `train` row scores "
+            "a suite's train split as any other: the conditions train on their own rules and "
+            "the env seeds above, not on it. A gap is the "
             "validation split's score minus a test split's. Each split's full benchmark "
             f"(every policy, median, IQM, plots) is in `{shown(runs / 'suites')}/`.",
             "",
@@ -293,8 +360,8 @@ def shown(path: Path) -> str:
 def write_section(doc: Path, text: str) -> None:
     """Replace the generalisation section of ``doc`` (everything from :data:`MARKER` on) with
     ``text``, or append it."""
-    old = doc.read_text() if doc.is_file() else ""
-    head = old.split(MARKER, 1)[0].rstrip("\n")
+    head, _ = split_at_generalisation(doc.read_text() if doc.is_file() else "")
+    head = head.rstrip("\n")
     doc.write_text((head + "\n\n" if head else "") + text)
 
 
@@ -310,8 +377,7 @@ def main(argv: list[str] | None = None) -> None:
                         "again instead of taking finished runs from the cache")  # fmt: skip
     args = parser.parse_args(argv)
     config = load_config(args.config if args.config else CONFIG)
-    for name in config["suites"]:
-        suite_of(config, name)  # a bad suite fails before any training
+    check_training_seeds(config, [suite_of(config, name) for name in config["suites"]])
     runs = Path(args.runs).resolve()
     with cache.resumable(fresh=args.fresh, folder=runs.parent / "cache"):
         text, minutes = run(config, runs, Backend("local", threads=args.threads))

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import inspect
+import re
 import shutil
 import time
 from pathlib import Path
@@ -289,9 +290,15 @@ def section(env_id: str, seeds: list[int], max_cycles: int, on: Backend,
 def kept_generalisation(text: str, doc: Path) -> str:
     """``text`` with the generalisation section of ``doc`` (from :data:`GENERALISATION` on,
     written by `make generalisation`) after it, when ``doc`` has one."""
-    old = doc.read_text() if doc.is_file() else ""
-    _, marker, section = old.partition(GENERALISATION)
-    return text.rstrip("\n") + "\n\n" + marker + section if marker else text
+    _, section = split_at_generalisation(doc.read_text() if doc.is_file() else "")
+    return text.rstrip("\n") + "\n\n" + section if section else text
+
+
+def split_at_generalisation(text: str) -> tuple[str, str]:
+    """``text`` cut before its line :data:`GENERALISATION` (the heading alone on its line):
+    what comes before, and the section from the heading on (empty when there is none)."""
+    match = re.search(rf"^{re.escape(GENERALISATION)}$", text, flags=re.M)
+    return (text, "") if match is None else (text[: match.start()], text[match.start() :])
 
 
 def compare(these: list[float], those: list[float]) -> str:

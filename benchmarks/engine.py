@@ -186,11 +186,11 @@ def cycle_anatomy(n_states: int = 40, repeats: int = 3) -> list[tuple]:
     return out
 
 
-def print_anatomy(rows: list[tuple]) -> None:
+def print_anatomy(rows: list[tuple], repeats: int = 3) -> None:
     print(
-        "\nA cycle of fig14_medium sub-step by sub-step (40 successive states, the cycle "
-        "cut off after k sub-steps; µs: the cut-off cycle's CPU time, the least of 3 repeats "
-        "per state, the mean over the states):\n"
+        f"\nA cycle of fig14_medium sub-step by sub-step ({rows[0][1]} successive states, the "
+        "cycle cut off after k sub-steps; µs: the cut-off cycle's CPU time, the least of "
+        f"{repeats} repeats per state, the mean over the states):\n"
     )
     print("| sub-step k | cycles reaching it | awake | active | moved | µs up to k | µs of k |")
     print("| ---: | ---: | ---: | ---: | ---: | ---: | ---: |")

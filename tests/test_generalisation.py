@@ -2,6 +2,8 @@
 section written into its file (and kept by `make baselines`), and a second run taken from the
 cache."""
 
+import csv
+import dataclasses
 from pathlib import Path
 
 import pytest
@@ -97,10 +99,16 @@ def test_make_baselines_keeps_the_section(tmp_path):
 
 @pytest.mark.parametrize(
     ("change", "named"),
-    [({"colour": 1}, "keys"), ({"task": "sorting"}, "task"),
+    [({"colour": 1}, "got keys"), ({"task": "sorting"}, "task"), ({"task": ["mixing"]}, "task"),
      ({"conditions": {"only": {}}}, "conditions"),
      ({"conditions": {"a": {}, "b": {"rules": 1}}}, "conditions.b"),
-     ({"evaluation": {"seeds": 2}}, "evaluation"), ({"training_seeds": []}, "training_seeds")],
+     ({"conditions": {"a": {"randomize": {}}, "b": {}}}, "conditions.a"),
+     ({"conditions": {"a": {}, "b": {"randomize": {"dynamics": {"colour": {"fixed": 1}}}}}},
+      "conditions.b"),
+     ({"evaluation": {"seeds": 2}}, "evaluation"), ({"training_seeds": []}, "training_seeds"),
+     ({"training_seeds": [0, 0]}, "training_seeds"), ({"training_seeds": [True]}, "training_seeds"),
+     ({"suites": "fall_rule"}, "suites"), ({"env_seed": "50000"}, "env_seed"),
+     ({"env_seed": 100}, "env_seed"), ({"timesteps": -5}, "timesteps")],
 )  # fmt: skip
 def test_a_bad_config_is_an_error_that_names_it(tmp_path, change, named):
     config = yaml.safe_load(generalisation.CONFIG.read_text())
@@ -109,3 +117,63 @@ def test_a_bad_config_is_an_error_that_names_it(tmp_path, change, named):
     path.write_text(yaml.safe_dump(config))
     with pytest.raises(ValueError, match=named):
         generalisation.load_config(path)
+
+
+@pytest.mark.parametrize(
+    ("key", "value"),
+    [("seeds", 0), ("max_cycles", "200"), ("mpc_k", 1.5), ("schedules", "uniform")],
+)
+def test_a_bad_evaluation_value_is_an_error_that_names_it(tmp_path, key, value):
+    config = yaml.safe_load(generalisation.CONFIG.read_text())
+    config["evaluation"][key] = value
+    path = tmp_path / "bad.yaml"
+    path.write_text(yaml.safe_dump(config))
+    with pytest.raises(ValueError, match=f"evaluation.{key}"):
+        generalisation.load_config(path)
+
+
+def test_training_seeds_that_reach_into_a_scored_split_are_refused():
+    config = generalisation.load_config(generalisation.CONFIG)
+    suites = [generalisation.suite_of(config, name) for name in config["suites"]]
+    generalisation.check_training_seeds(config, suites)  # the bundled run: inside a train split
+    with pytest.raises(ValueError, match="validation"):
+        generalisation.check_training_seeds({**config, "training_seeds": [0, 10]}, suites)
+
+
+def write_episodes(folder: Path, returns: dict[str, list[float]]) -> None:
+    folder.mkdir(parents=True)
+    fields = [
+        f.name for f in dataclasses.fields(harness.Episode) if f.name not in harness.NOT_IN_CSV
+    ]
+    with open(folder / "episodes.csv", "w", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=fields)
+        writer.writeheader()
+        for policy, values in returns.items():
+            for seed, value in enumerate(values):
+                row = {"policy": policy, "seed": seed, "episode_return": value, "cycles": 4,
+                       "final_abs_s": 0.0, "t_all": "", "energy": 0.0}  # fmt: skip
+                writer.writerow(row)
+
+
+@pytest.mark.parametrize(("randomised", "shows"), [((8, 9, 10), "helped"), ((2, 3, 4), "hurt"),
+                                                   ((9, 3, 7), "no difference")])  # fmt: skip
+def test_a_splits_numbers_and_what_they_show(tmp_path, randomised, shows):
+    config = {"conditions": {"nominal": {}, "randomised": {"randomize": {}}},
+              "training_seeds": [0, 1, 2]}  # fmt: skip
+    returns = {"random": [0.0, 0.0], "mpc:clairvoyant:2:2": [10.0, 10.0], "uniform": [4.0, 4.0]}
+    for s, value in enumerate((5, 6, 7)):
+        returns[f"ppo:ppo_nominal_s{s}"] = [value - 0.5, value + 0.5]
+    for s, value in enumerate(randomised):
+        returns[f"ppo:ppo_randomised_s{s}"] = [value - 0.5, value + 0.5]
+    write_episodes(tmp_path / "split", returns)
+    numbers = generalisation.split_numbers(tmp_path / "split", config)
+    nominal = numbers["conditions"]["nominal"]
+    assert nominal["by_training_seed"] == pytest.approx([0.5, 0.6, 0.7])
+    assert nominal["score"] == pytest.approx(0.6)
+    mean, _ = numbers["seed_difference"]
+    assert mean == pytest.approx(sum(randomised) / 30 - 0.6)
+    assert generalisation.verdict(numbers["seed_difference"]).startswith(shows)
+    assert numbers["best_schedule"] == (
+        "uniform",
+        pytest.approx(0.4),
+    )  # random is not a schedule here

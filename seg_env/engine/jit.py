@@ -3,8 +3,9 @@
 - ``KERNEL``: the cycle, lift, batch and measure kernels (and, through ``LEAF``, the
   sub-steps). On-disk cache; numpy's error model (no Python-semantics checks on integer
   division and modulo, which cannot divide by zero here).
-- ``LEAF``: the sub-steps, their helpers, the random stream and the lift's per-particle
-  helpers (``steps.py``, ``fall.py``, ``rng.py``; ``lift.target_state``, ``lift.lift_to``),
+- ``LEAF``: the loop of sub-steps (``cycle.settle_in``), the sub-steps, their helpers, the
+  random stream and the lift's per-particle helpers (``steps.py``, ``fall.py``, ``rng.py``;
+  ``lift.target_state``, ``lift.target_single``, ``lift.lift_to``),
   which allocate nothing and only read and write arrays their caller holds:
   compiled without numba's reference counting (``_nrt=False``, a private numba option),
   whose atomic increments on every array handed to a helper were most of the run time

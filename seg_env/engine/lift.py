@@ -132,7 +132,7 @@ def lift_bed(owner, centre, kind, vdir, speed, cells, ncells, extent, lift, orde
             t = kind[p]
             par = r & 1
             want = lift[c - 1]
-            single = ncells[t] == 1  # its one cell, moved here (no helper handed arrays)
+            single = ncells[t] == 1  # its one cell: checked by target_single, moved here
             high = r + extent[t, par, 1]
             # the full lift first, then cut back two rows at a time to the largest that lands
             # on free cells; at the full lift a particle still to be lifted in the way makes

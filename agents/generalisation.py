@@ -37,8 +37,6 @@ from seg_env.resources import bundled
 ROOT = Path(__file__).resolve().parent.parent
 CONFIG = bundled("agents", "generalisation.yaml")
 DOC = ROOT / "docs" / "benchmarks.md"
-#: The section's first line; ``make baselines`` keeps everything from it on.
-MARKER = GENERALISATION
 CONFIG_KEYS = ("task", "suites", "training_seeds", "env_seed", "timesteps", "conditions",
                "evaluation")  # fmt: skip
 EVALUATION_KEYS = ("seeds", "max_cycles", "schedules", "mpc_k", "mpc_h")
@@ -315,7 +313,7 @@ def run(config: dict[str, Any], runs: Path, on: Backend) -> tuple[str, float]:
     )
     text = "\n".join(
         [
-            MARKER,
+            GENERALISATION,  # the section's heading: make baselines keeps it and what follows
             "",
             f"Written by `make generalisation` (`python -m seg_env.agents.generalisation`, "
             f"configs/agents/generalisation.yaml) in **{minutes:.0f} minutes** on this "
@@ -358,8 +356,8 @@ def shown(path: Path) -> str:
 
 
 def write_section(doc: Path, text: str) -> None:
-    """Replace the generalisation section of ``doc`` (everything from :data:`MARKER` on) with
-    ``text``, or append it."""
+    """Replace the generalisation section of ``doc`` (from its heading, ``GENERALISATION``, on)
+    with ``text``, or append it."""
     head, _ = split_at_generalisation(doc.read_text() if doc.is_file() else "")
     head = head.rstrip("\n")
     doc.write_text((head + "\n\n" if head else "") + text)

@@ -7,7 +7,7 @@ from typing import Any
 import numpy as np
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv as VecEnvBase
 
-from seg_env.envs.task import info_of
+from seg_env.envs.task import info_list
 from seg_env.envs.vector import VibratoryBedVectorEnv
 
 
@@ -45,7 +45,7 @@ class SB3VecEnv(VecEnvBase):
     def step_wait(self) -> tuple:
         obs, rewards, terminated, truncated, info = self.venv.advance(self._actions)
         dones = terminated | truncated
-        infos = [info_of(info, i) for i in range(self.num_envs)]
+        infos = info_list(info, self.num_envs)
         for i in range(self.num_envs):
             infos[i]["TimeLimit.truncated"] = bool(truncated[i] and not terminated[i])
             if dones[i]:

@@ -24,9 +24,11 @@ def env_lifts(env_id: str, steps: int, seed: int = 0):
     return env.scenario, actions, lifts
 
 
-def engine_cycles_per_s(scenario, lifts, episode: int = 200, bed: int = 0) -> float:
+def engine_cycles_per_s(scenario, lifts, episode: int = 200, bed: int = 0,
+                        ends=None) -> float:  # fmt: skip
     """``Simulation.run_cycle`` on ``scenario`` with these lifts, restarting from one of the
-    env's start beds every ``episode`` cycles as the env's resets do; cycles/s."""
+    env's start beds every ``episode`` cycles as the env's resets do, or after each cycle
+    index in ``ends`` (the steps after which the env's episodes ended); cycles/s."""
     import time
 
     from seg_env import Simulation
@@ -35,9 +37,10 @@ def engine_cycles_per_s(scenario, lifts, episode: int = 200, bed: int = 0) -> fl
     start = starting_state(scenario, bed)
     sim = Simulation(scenario, seed=0)
     sim.set_state(start)
+    ends = set(range(episode - 1, len(lifts), episode)) if ends is None else set(ends)
     t0 = time.perf_counter()
     for k, lift in enumerate(lifts):
         sim.run_cycle(lift)
-        if (k + 1) % episode == 0:
+        if k in ends:
             sim.set_state(start)
     return len(lifts) / (time.perf_counter() - t0)

@@ -1,11 +1,12 @@
-"""Env speed and memory (`make bench`): VibratoryMixing-v1 through gymnasium.make.
+"""Env speed and memory (`make bench`): every registered id through gymnasium.make.
 
-Prints, measured in this one run: env.step steps/s with `features` observations and random
-actions (resets included as they come) against the engine alone (`Simulation.run_cycle` on the
-env's own scenario with the lifts the env maps the same actions to, restarted from a start bed
-every 200 cycles as the env's episodes are; interleaved rounds, medians), the time of a reset,
-the cold start of import + make + reset + first step in a fresh process with an empty numba
-cache, and the resident memory before and after 10^5 steps.
+Prints, measured in this one run, for each id on its default scenario: env.step steps/s with
+`features` observations and random actions (resets included as they come) against the engine
+alone (`Simulation.run_cycle` on the env's own scenario with the lifts the env maps the same
+actions to, restarted from a start bed every 200 cycles as the env's episodes are; interleaved
+rounds, medians); then for the first id the time of a reset, the cold start of import + make +
+reset + first step in a fresh process with an empty numba cache, and the resident memory
+before and after 10^5 steps.
 """
 
 from __future__ import annotations
@@ -24,21 +25,27 @@ from benchmarks_common import engine_cycles_per_s, env_lifts, rss_mib
 
 import seg_env  # noqa: F401  (registers the envs)
 from seg_env.envs.env import starting_state
+from seg_env.envs.registry import ENV_IDS
 
-ENV_ID = "seg_env/VibratoryMixing-v1"
+ENV_ID = ENV_IDS[0]
 TARGET_STEPS_PER_S = 2000  # per core; the aim is 5000
 TARGET_VS_ENGINE = 0.85  # env.step / the engine's cycles/s with the same lifts
+ENVPOOL_PER_CORE = "4,000-12,000"  # EnvPool's published steps/s per core, Atari and MuJoCo
 
 
 def run_steps(env: gym.Env, n: int, rng: np.random.Generator,
-              actions: np.ndarray | None = None) -> float:  # fmt: skip
+              actions: np.ndarray | None = None, ends: list | None = None) -> float:  # fmt: skip
+    """Seconds of ``n`` steps (random actions, or ``actions``), each ended episode reset at
+    once; ``ends``, when given, gets the indices of the steps that ended an episode."""
     if actions is None:
         actions = rng.uniform(-1, 1, (n, env.action_space.shape[0])).astype(np.float32)
     t0 = time.perf_counter()
-    for a in actions:
+    for k, a in enumerate(actions):
         _, _, terminated, truncated, _ = env.step(a)
         if terminated or truncated:
             env.reset()
+            if ends is not None:
+                ends.append(k)
     return time.perf_counter() - t0
 
 
@@ -55,6 +62,31 @@ def cold_start() -> float:
     return float(out.stdout.strip().splitlines()[-1])
 
 
+def env_vs_engine(env_id: str, steps: int, rounds: int) -> tuple[str, float, float, float]:
+    """``env_id`` on its default scenario: ``(scenario, env steps/s, engine cycles/s,
+    env / engine)``, medians of ``rounds`` interleaved rounds of ``steps`` random actions; the
+    engine restarts from a start bed where the env's episodes ended (a terminated episode of
+    the separation task is often some 20 steps)."""
+    rng = np.random.default_rng(0)
+    env = gym.make(env_id)
+    env.reset(seed=0)
+    run_steps(env, 500, rng)  # warm-up
+    scenario, actions, lifts = env_lifts(env_id, steps)
+    engine_cycles_per_s(scenario, lifts[:500])
+    ends: list[int] = []  # the env's episodes, the same in every round (reset with seed 0)
+    env.reset(seed=0)
+    run_steps(env, steps, rng, actions, ends)
+    env_speeds, engine_speeds = [], []
+    for _ in range(rounds):
+        env.reset(seed=0)
+        env_speeds.append(steps / run_steps(env, steps, rng, actions))
+        engine_speeds.append(engine_cycles_per_s(scenario, lifts, ends=ends))
+    ratio = statistics.median([a / b for a, b in zip(env_speeds, engine_speeds, strict=True)])
+    env.close()
+    return (scenario.name, statistics.median(env_speeds), statistics.median(engine_speeds),
+            ratio)  # fmt: skip
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--steps", type=int, default=20_000, help="steps of the speed run")
@@ -62,20 +94,11 @@ def main() -> None:
     parser.add_argument("--rounds", type=int, default=5, help="interleaved rounds")
     parser.add_argument("--no-cold", action="store_true")
     args = parser.parse_args()
+    speeds = {env_id: env_vs_engine(env_id, args.steps, args.rounds) for env_id in ENV_IDS}
     rng = np.random.default_rng(0)
     env = gym.make(ENV_ID)
     env.reset(seed=0)
-    run_steps(env, 500, rng)  # warm-up
-    scenario, actions, lifts = env_lifts(ENV_ID, args.steps)
-    engine_cycles_per_s(scenario, lifts[:500])
-    env_speeds, engine_speeds = [], []
-    for _ in range(args.rounds):
-        env.reset(seed=0)
-        env_speeds.append(args.steps / run_steps(env, args.steps, rng, actions))
-        engine_speeds.append(engine_cycles_per_s(scenario, lifts))
-    speed = statistics.median(env_speeds)
-    engine = statistics.median(engine_speeds)
-    ratio = statistics.median([a / b for a, b in zip(env_speeds, engine_speeds, strict=True)])
+    speed = speeds[ENV_ID][1]
     t0 = time.perf_counter()
     for k in range(50):
         env.reset(seed=k)
@@ -88,17 +111,31 @@ def main() -> None:
     before = rss_mib()
     run_steps(env, args.memory_steps, rng)
     after = rss_mib()
-    rows = [
-        ("env.step steps/s (features, random actions, 1 core)", f"{speed:.0f}",
-         f">= {TARGET_STEPS_PER_S}"),
-        (f"engine cycles/s ({scenario.name}, the same lifts, 1 core)", f"{engine:.0f}", ""),
-        ("env.step / engine (median of the rounds' ratios)", f"{ratio:.2f}x",
-         f">= {TARGET_VS_ENGINE}x"),
-        ("reset (ms, from the bank of settled beds)", f"{reset_ms:.2f}",
+    rows = []
+    for env_id, (scenario, speed_id, engine, ratio) in speeds.items():
+        rows += [
+            (
+                f"{env_id}: env.step steps/s (features, random actions, 1 core)",
+                f"{speed_id:.0f}",
+                f">= {TARGET_STEPS_PER_S} (EnvPool: {ENVPOOL_PER_CORE})",
+            ),
+            (
+                f"{env_id}: engine cycles/s ({scenario}, the same lifts, 1 core)",
+                f"{engine:.0f}",
+                "",
+            ),
+            (
+                f"{env_id}: env.step / engine (median of the rounds' ratios)",
+                f"{ratio:.2f}x",
+                f">= {TARGET_VS_ENGINE}x",
+            ),
+        ]
+    rows += [
+        (f"{ENV_ID}: reset (ms, from the bank of settled beds)", f"{reset_ms:.2f}",
          f"<= ~20 steps ({20 * cycle_ms:.0f} ms)"),
-        ("making a new bed for the bank, once per bed and process (ms)", f"{new_bed_ms:.0f}",
-         ""),
-        (f"resident memory before / after {args.memory_steps:,} steps (MiB)",
+        (f"{ENV_ID}: making a new bed for the bank, once per bed and process (ms)",
+         f"{new_bed_ms:.0f}", ""),
+        (f"{ENV_ID}: resident memory before / after {args.memory_steps:,} steps (MiB)",
          f"{before:.0f} / {after:.0f}", "flat"),
     ]  # fmt: skip
     if not args.no_cold:

@@ -306,3 +306,24 @@ def test_kernels_compile_once_per_signature_over_a_rollout():
     )
     for kernel in kernels:
         assert len(kernel.signatures) == 1, kernel
+
+
+def test_info_list_is_info_of_every_row():
+    """SB3's adapter hands on ``task.info_list`` (one ``tolist`` per key): it must be
+    ``info_of`` of every row, values and Python types alike, object arrays included."""
+    venv = gym.make_vec(MIXING, num_envs=3, vectorization_mode="vector_entry_point")
+    venv.reset(seed=5)
+    rng = np.random.default_rng(5)
+    for _ in range(4):
+        *_, info = venv.unwrapped.advance(
+            rng.uniform(-1, 1, (3, venv.single_action_space.shape[0]))
+        )
+        info = {**info, "tag": np.array(["a", None, 2], object)}
+        fast = task.info_list(info, 3)
+        for i, row in enumerate(fast):
+            slow = task.info_of(info, i)
+            assert row == slow and tuple(row) == tuple(slow)
+            pairs = [(row[k], slow[k]) for k in slow if k != "rewards"]
+            pairs += [(row["rewards"][k], slow["rewards"][k]) for k in slow["rewards"]]
+            assert all(type(a) is type(b) for a, b in pairs)
+    venv.close()

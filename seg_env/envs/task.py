@@ -504,3 +504,10 @@ def info_of(info: dict[str, Any], i: int) -> dict[str, Any]:
         else:  # a numpy scalar as its Python value; an object array's entry as it is
             out[key] = value[i].item() if isinstance(value[i], np.generic) else value[i]
     return out
+
+
+def info_list(info: dict[str, Any], n: int) -> list[dict[str, Any]]:
+    """``[info_of(info, i) for i in range(n)]``, one ``tolist`` per key instead of a numpy
+    scalar per key and env (what SB3's ``VecEnv`` hands on: a dict per env, every step)."""
+    columns = {k: info_list(v, n) if isinstance(v, dict) else v.tolist() for k, v in info.items()}
+    return [{k: column[i] for k, column in columns.items()} for i in range(n)]

@@ -127,3 +127,44 @@ def test_choices_take_the_fields_type_and_empty_sections_must_be_mappings():
     with pytest.raises(ValueError, match="randomize.dynamics"):
         parse_randomize({"dynamics": 0})
     assert parse_randomize({"dynamics": None}).distributions == ()
+
+
+def test_a_saved_state_carries_the_draws_generator_and_tells_its_rules():
+    """``get_state`` saves the ``randomize`` draws' generator: after ``set_state`` the next
+    unseeded reset draws what it would have; a reset from a saved state reports the restored
+    rules as ``info["randomized"]``, so ``ObserveRandomized`` shows them. The native vector
+    env's ``get_state(i)`` and ``reset_one(i, options={"state": ...})`` do the same."""
+    from seg_env.envs.randomize import ObserveRandomized
+
+    env = ObserveRandomized(VibratoryBedEnv(randomize=RANDOMIZE))
+    first_obs, first = env.reset(seed=11)
+    saved = env.unwrapped.get_state()
+    after = [env.reset()[1]["randomized"] for _ in range(2)]
+    env.unwrapped.set_state(saved)
+    assert [env.reset()[1]["randomized"] for _ in range(2)] == after  # not a third draw
+    assert after[0] != first["randomized"]
+    obs, info = env.reset(options={"state": saved})
+    assert info["randomized"] == first["randomized"]
+    assert np.array_equal(obs, first_obs)  # the bed and the context of the saved episode
+    venv = gym.make_vec(ENV_IDS[0], num_envs=2, vectorization_mode="vector_entry_point",
+                        randomize=RANDOMIZE).unwrapped  # fmt: skip
+    venv.reset(seed=[11, 12])
+    state = venv.get_state(0)
+    assert state["rules_rng"] == saved["rules_rng"]  # env 0 seeded 11, as the single env
+    _, info = venv.reset_one(1, options={"state": state})
+    assert info["randomized"] == first["randomized"]
+    assert venv.reset_one(1)[1]["randomized"] == after[0]
+    plain = VibratoryBedEnv()
+    plain.reset(seed=0)
+    with pytest.raises(ValueError, match="fall"):  # a rule outside the choices: named
+        env.reset(
+            options={
+                "state": {
+                    **plain.get_state(),
+                    "rules": (
+                        plain.beds.rules(0)[0].__class__(fall="lowest_first"),
+                        plain.beds.rules(0)[1],
+                    ),
+                }
+            }
+        )

@@ -373,18 +373,22 @@ class BedBatch:
         return int(self.state["counters"][i, 0])
 
 
-def env_state(batch: BedBatch, i: int, np_random_state: dict) -> dict[str, Any]:
-    """The saved state of env ``i`` of ``batch``: what ``get_state`` of either env returns."""
+def env_state(batch: BedBatch, i: int, np_random_state: dict,
+              rules_rng_state: dict | None = None) -> dict[str, Any]:  # fmt: skip
+    """The saved state of env ``i`` of ``batch``: what ``get_state`` of either env returns
+    (``rules_rng``: the state of the ``randomize`` draws' generator, ``None`` before one is
+    made)."""
     return {
         "engine": batch.engine_state(i),
         "np_random": copy.deepcopy(np_random_state),
         "potential": float(batch.potential[i]),
         "scenario": batch.scenario.name,
         "rules": batch.rules(i),
+        "rules_rng": copy.deepcopy(rules_rng_state),
     }
 
 
-STATE_KEYS = ("engine", "np_random", "potential", "scenario")  # and "rules", since 0.4.0
+STATE_KEYS = ("engine", "np_random", "potential", "scenario")  # "rules" since 0.4.0, "rules_rng"
 
 
 def load_rules(batch: BedBatch, rows: Any, state: dict[str, Any]) -> None:

@@ -20,7 +20,7 @@ from seg_env.envs.beds import (
     starting_state,
     with_overrides,
 )
-from seg_env.envs.randomize import next_generator, parse_randomize
+from seg_env.envs.randomize import generator_from, generator_state, next_generator, parse_randomize
 from seg_env.envs.task import INFO_KEYS, total_reward
 from seg_env.scenario import Scenario, load_scenario
 
@@ -239,7 +239,10 @@ class VibratoryBedEnv(TaskAttributes, gym.Env):
             self._switch_scenario(load_scenario(options["scenario"]))
         if "state" in options:
             self.set_state(options["state"])
-            return self.beds.observations()[0], self.beds.info(0)
+            info = self.beds.info(0)
+            if self.randomize is not None:  # the restored rules, as a reset's draws are told
+                info["randomized"] = self.randomize.values_of(*self.beds.rules(0))
+            return self.beds.observations()[0], info
         bed, stream = draw_start(self.np_random, self.bank_size)
         self.beds.load(0, starting_state(self.scenario, bed), stream)
         info = self.beds.info(0)
@@ -297,9 +300,12 @@ class VibratoryBedEnv(TaskAttributes, gym.Env):
 
     def get_state(self) -> dict[str, Any]:
         """Everything needed to continue this episode exactly: the engine state, the env's
-        ``np_random`` and the reward memory (``potential``). The native vector env's
+        ``np_random``, the reward memory (``potential``), its rules and the generator of its
+        ``randomize`` draws (so the next unseeded reset draws what it would have). The native
+        vector env's
         ``get_state(i)`` returns the same form, and either env's ``set_state`` takes it."""
-        return env_state(self.beds, 0, self.np_random.bit_generator.state)
+        return env_state(self.beds, 0, self.np_random.bit_generator.state,
+                         generator_state(self._rules_rng))  # fmt: skip
 
     def set_state(self, state: dict[str, Any]) -> None:
         """Restore a state from :meth:`get_state`."""
@@ -307,6 +313,8 @@ class VibratoryBedEnv(TaskAttributes, gym.Env):
         self.beds.load(0, state["engine"], potential=float(state["potential"]))
         load_rules(self.beds, 0, state)
         self.np_random.bit_generator.state = copy.deepcopy(state["np_random"])
+        if "rules_rng" in state:  # the randomize draws go on as they would have
+            self._rules_rng = generator_from(state["rules_rng"])
 
     def snapshot(self) -> dict[str, Any]:
         """The engine's snapshot of the bed (see :meth:`Simulation.snapshot`)."""

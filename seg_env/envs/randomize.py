@@ -31,6 +31,7 @@ a fixed order (section, then parameter name), one draw per ``uniform`` or ``choi
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -94,6 +95,16 @@ class Randomization:
             drawn[section][name] = dist.draw(rng)
         return drawn
 
+    def values_of(self, dynamics: Dynamics, profile: FrictionProfile) -> dict[str, dict[str, Any]]:
+        """What :meth:`draw` would have drawn to give these rules: the named parameters' values
+        in ``dynamics`` and ``profile`` (an env restored from a saved state reports its rules
+        so, as ``info["randomized"]``)."""
+        rules = {"dynamics": dynamics, "profile": profile}
+        drawn: dict[str, dict[str, Any]] = {s: {} for s in SECTIONS}
+        for section, name, _ in self.distributions:
+            drawn[section][name] = getattr(rules[section], name)
+        return drawn
+
 
 def next_generator(rng: np.random.Generator | None, seed: int | None) -> np.random.Generator:
     """The draws' generator after a reset with ``seed``: a new one from ``seed`` and
@@ -101,6 +112,20 @@ def next_generator(rng: np.random.Generator | None, seed: int | None) -> np.rand
     if seed is not None:
         return np.random.default_rng([int(seed), RANDOMIZE_KEY])
     return rng if rng is not None else np.random.default_rng()
+
+
+def generator_state(rng: np.random.Generator | None) -> dict | None:
+    """The draws' generator's state for a saved env state (``None``: none made yet)."""
+    return None if rng is None else copy.deepcopy(rng.bit_generator.state)
+
+
+def generator_from(state: dict | None) -> np.random.Generator | None:
+    """A draws' generator in the state :func:`generator_state` saved."""
+    if state is None:
+        return None
+    rng = np.random.default_rng()
+    rng.bit_generator.state = copy.deepcopy(state)
+    return rng
 
 
 def parse_randomize(spec: Mapping[str, Any] | str | Path | None,
@@ -204,6 +229,9 @@ def context_of(randomization: Randomization, drawn: dict[str, dict[str, Any]]) -
     values = []
     for section, name, dist in randomization.distributions:
         value = drawn[section][name]
+        if dist.kind == "choice" and value not in dist.values:
+            raise ValueError(f"randomize.{section}.{name}: got {value!r}, expected one of "
+                             f"{list(dist.values)} (not drawn by it)")  # fmt: skip
         if dist.kind == "uniform":
             low, high = dist.values
             values.append((value - low) / (high - low) if high > low else 0.0)

@@ -48,7 +48,13 @@ from seg_env.envs.beds import (
     load_rules,
     starting_state,
 )
-from seg_env.envs.randomize import next_generator, parse_randomize
+from seg_env.envs.randomize import (
+    RANDOMIZE_KEY,
+    generator_from,
+    generator_state,
+    next_generator,
+    parse_randomize,
+)
 from seg_env.envs.task import info_of, total_reward
 
 TASK_KWARGS = ("n_zones", "max_lift", "min_mean_lift", "energy_cost", "horizon", "n_bands",
@@ -166,6 +172,8 @@ class VibratoryBedVectorEnv(TaskAttributes, VectorEnv):
         self._drawn[i] = None
         if "state" in options:
             self.set_state(i, options["state"])
+            if self.randomize is not None:  # the restored rules, as a reset's draws are told
+                self._drawn[i] = self.randomize.values_of(*self.beds.rules(i))
         else:
             bed, stream = draw_start(rng, self.bank_size)
             self.beds.load(i, starting_state(self.scenario, bed), stream)
@@ -317,7 +325,7 @@ class VibratoryBedVectorEnv(TaskAttributes, VectorEnv):
             rng_state = rng.bit_generator.state
         else:
             rng_state = seeding.np_random(None)[0].bit_generator.state
-        return env_state(self.beds, i, rng_state)
+        return env_state(self.beds, i, rng_state, generator_state(self._rules_rngs[i]))
 
     def set_state(self, i: int, state: dict[str, Any]) -> None:
         """Restore env ``i`` from a saved state (of either env)."""
@@ -333,8 +341,9 @@ class VibratoryBedVectorEnv(TaskAttributes, VectorEnv):
         (exact clones: the same actions give the same futures, for oracles).
         ``keep_stream=False``: copy ``k`` gets the stream
         :func:`seg_env.engine.rng.fork_streams` derives from the source's stream state and the
-        lattice index ``indices[k]``, and an ``np_random`` seeded with that stream state, so
-        that runs stay reproducible; with ``stream_key`` every copy gets the one stream
+        lattice index ``indices[k]``, and an ``np_random`` (and a ``randomize`` draws'
+        generator, when the source has one) seeded with that stream state, so that runs stay
+        reproducible; with ``stream_key`` every copy gets the one stream
         derived from the source's stream state and that key instead (common random numbers
         for candidates compared against each other, whatever lattices they sit in). The
         forked envs' episode step counts start at 0.
@@ -356,6 +365,15 @@ class VibratoryBedVectorEnv(TaskAttributes, VectorEnv):
             self._pending[rows] = stream.astype(object)
         self.beds.load(rows, state["engine"], stream, potential=float(state["potential"]))
         load_rules(self.beds, rows, state)
+        if "rules_rng" in state:  # the randomize draws: the source's, or one per new stream
+            saved = state["rules_rng"]
+            for k, i in enumerate(rows):
+                if saved is None:
+                    self._rules_rngs[i] = None
+                elif keep_stream:
+                    self._rules_rngs[i] = generator_from(saved)
+                else:
+                    self._rules_rngs[i] = np.random.default_rng([int(stream[k]), RANDOMIZE_KEY])
         self._elapsed[rows] = 0
         self._autoreset[rows] = False
         return self.beds.observations()[rows]

@@ -1,7 +1,8 @@
 """PPO training throughput on the batched VectorEnv (`make bench`).
 
 Timesteps/s of SB3's PPO with the default MLP on VibratoryMixing-v1 (16 envs, the zoo config
-of configs/agents/ppo.yml), and the share of the wall time spent stepping the envs.
+of configs/agents/ppo.yml), and the share of the wall time spent stepping the envs: the native
+vector env's own step, and SB3's adapter around it.
 """
 
 from __future__ import annotations
@@ -33,9 +34,19 @@ def main() -> None:
         return out
 
     vec.step_wait = timed_step_wait
+    cycling = [0.0]  # of which the native vector env's own step (the engine and the task)
+    advance = vec.venv.advance
+
+    def timed_advance(*args, **kwargs):
+        t0 = time.perf_counter()
+        out = advance(*args, **kwargs)
+        cycling[0] += time.perf_counter() - t0
+        return out
+
+    vec.venv.advance = timed_advance
     model = PPO(hyper["policy"], vec, seed=0, device="cpu", verbose=0, **sb3_kwargs(hyper))
     model.learn(total_timesteps=2048)  # warm-up: kernels, torch
-    stepping[0] = 0.0
+    stepping[0] = cycling[0] = 0.0
     t0 = time.perf_counter()
     model.learn(total_timesteps=args.timesteps, reset_num_timesteps=True)
     wall = time.perf_counter() - t0
@@ -44,7 +55,15 @@ def main() -> None:
         f"| PPO timesteps/s (MlpPolicy, {hyper['n_envs']} envs, CPU) | "
         f"{args.timesteps / wall:.0f} | >= {TARGET} |"
     )
-    print(f"| share of wall time stepping the envs | {stepping[0] / wall:.0%} |  |")
+    print(f"| share of wall time stepping the envs | {stepping[0] / wall:.0%} | <= 35% (goal) |")
+    print(
+        f"| of which the native vector env's step (engine, task, observations) | "
+        f"{cycling[0] / wall:.0%} |  |"
+    )
+    print(
+        f"| of which SB3's adapter (per-env infos, resets at episode ends) | "
+        f"{(stepping[0] - cycling[0]) / wall:.0%} |  |"
+    )
 
 
 if __name__ == "__main__":

@@ -262,7 +262,9 @@ class ObserveRandomized(gym.Wrapper):
     """The option that puts an episode's drawn rules in the observation, for contextual or
     system-identifying controllers: the observation gains :func:`context_of` the values drawn at
     its reset (``info["randomized"]``), in [0, 1]. The env must have ``randomize`` and a 1-D
-    float observation (``features`` or ``surface``)."""
+    float observation (``features`` or ``surface``). To restore a saved state through the
+    wrapper, reset with ``options={"state": state}``: that reset reports the restored rules,
+    which the context takes (a ``set_state`` on the env inside is not seen by the wrapper)."""
 
     def __init__(self, env: Any) -> None:
         super().__init__(env)

@@ -23,7 +23,8 @@ from gymnasium.vector import AutoresetMode
 import seg_env  # noqa: F401
 
 ENV_ID = "seg_env/VibratoryMixing-v1"
-TARGET_VS_SYNC = 2.0  # at N = 16; the aim is 3
+TARGET_VS_SYNC = 2.0  # at N = 16 (a guard)
+GOAL_VS_SYNC = 3.0  # at N = 16: issue 35's goal
 TARGET_THREADS = 1.7  # from 1 to 2 threads, N >= 16
 TARGET_VS_ENGINE = 1.7  # native N = 16 on 2 threads / the engine's single-core cycles/s
 TARGET_AUTORESET = 0.9  # each autoreset mode / NEXT_STEP, N = 16, 20-step episodes
@@ -116,8 +117,8 @@ def main() -> None:
         native.close()
         sync.close()
     print(
-        f"\ntargets: >= {TARGET_VS_SYNC}x sync at N = 16; >= {TARGET_THREADS}x from 1 to 2 "
-        "threads for N >= 16"
+        f"\ntargets: >= {TARGET_VS_SYNC}x sync at N = 16 (goal >= {GOAL_VS_SYNC}x); "
+        f">= {TARGET_THREADS}x from 1 to 2 threads for N >= 16"
     )
     scenario, flat_actions, lifts = env_lifts(ENV_ID, 6400)
     native = gym.make_vec(ENV_ID, num_envs=16, vectorization_mode="vector_entry_point")

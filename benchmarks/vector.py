@@ -24,7 +24,7 @@ import seg_env  # noqa: F401
 
 ENV_ID = "seg_env/VibratoryMixing-v1"
 TARGET_VS_SYNC = 2.0  # at N = 16 (a guard)
-GOAL_VS_SYNC = 3.0  # at N = 16: issue 35's goal
+GOAL_VS_SYNC = 3.0  # at N = 16: the speed goal (docs/speed.md)
 TARGET_THREADS = 1.7  # from 1 to 2 threads, N >= 16
 TARGET_VS_ENGINE = 1.7  # native N = 16 on 2 threads / the engine's single-core cycles/s
 TARGET_AUTORESET = 0.9  # each autoreset mode / NEXT_STEP, N = 16, 20-step episodes

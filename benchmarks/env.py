@@ -3,10 +3,10 @@
 Prints, measured in this one run, for each id on its default scenario: env.step steps/s with
 `features` observations and random actions (resets included as they come) against the engine
 alone (`Simulation.run_cycle` on the env's own scenario with the lifts the env maps the same
-actions to, restarted from a start bed every 200 cycles as the env's episodes are; interleaved
-rounds, medians); then for the first id the time of a reset, the cold start of import + make +
-reset + first step in a fresh process with an empty numba cache, and the resident memory
-before and after 10^5 steps.
+actions to, restarted from a start bed after each step that ended one of the env's episodes;
+interleaved rounds, medians); then for the first id the time of a reset, the cold start of
+import + make + reset + first step in a fresh process with an empty numba cache, and the
+resident memory before and after 10^5 steps.
 """
 
 from __future__ import annotations

@@ -1,5 +1,7 @@
 """Rules drawn per episode (the envs' ``randomize`` option)."""
 
+import dataclasses
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -168,3 +170,35 @@ def test_a_saved_state_carries_the_draws_generator_and_tells_its_rules():
                 }
             }
         )
+
+
+def test_forks_with_new_streams_draw_reproducible_rules_and_bad_states_are_named():
+    """``fork(keep_stream=False)`` seeds each copy's draws from its new stream, whatever the
+    state holds (a state saved before the first reset has no generator): two identical forks
+    draw the same rules, and ``stream_key`` gives every copy the same ones. A ``rules_rng``
+    that is not a PCG64 state, or a restored uniform value outside its range, is a ValueError
+    that names it."""
+    from seg_env.envs.randomize import ObserveRandomized
+
+    venv = gym.make_vec(ENV_IDS[0], num_envs=3, vectorization_mode="vector_entry_point",
+                        randomize=RANDOMIZE).unwrapped  # fmt: skip
+    fresh = venv.get_state(0)  # before any reset: no draws' generator yet
+    assert fresh["rules_rng"] is None
+
+    def draws(**kwargs):
+        venv.fork(fresh, [0, 1, 2], keep_stream=False, **kwargs)
+        return [venv.reset_one(i)[1]["randomized"] for i in range(3)]
+
+    first = draws()
+    assert draws() == first and first[0] != first[1]
+    shared = draws(stream_key=5)
+    assert shared[0] == shared[1] == shared[2]
+    with pytest.raises(ValueError, match="rules_rng"):
+        venv.set_state(0, {**fresh, "rules_rng": {"bit_generator": "MT19937"}})
+    env = ObserveRandomized(VibratoryBedEnv(randomize=RANDOMIZE))
+    env.reset(seed=2)
+    state = env.unwrapped.get_state()
+    dynamics, profile = state["rules"]
+    off = dataclasses.replace(dynamics, restitution=0.9)  # outside [0.3, 0.7]
+    with pytest.raises(ValueError, match="restitution"):
+        env.reset(options={"state": {**state, "rules": (off, profile)}})

@@ -14,7 +14,11 @@
 
 numba's on-disk cache keys a function by its own file, not by these options: after editing this
 file, delete the ``__pycache__`` folders (``make clean`` does, and removes ``.venv`` too) before
-running the kernels.
+running the kernels. The same after editing any file that holds a kernel, even its docstrings:
+a caller compiled again beside a parallel kernel of another file loaded from the cache can
+crash (a known numba bug with cached callers of parallel functions; seen with
+``task.measure_and_evaluate`` over ``batch.measure_batch``). A fresh install compiles
+everything and is not affected.
 """
 
 from __future__ import annotations

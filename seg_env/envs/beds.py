@@ -408,3 +408,8 @@ def check_env_state(state: Any, scenario: Scenario) -> None:
     if (not isinstance(rules, tuple) or len(rules) != 2 or not isinstance(rules[0], Dynamics)
             or not isinstance(rules[1], FrictionProfile)):  # fmt: skip
         raise ValueError(f"state['rules']: got {rules!r}, expected (Dynamics, FrictionProfile)")
+    drawer = state.get("rules_rng")
+    if drawer is not None and (not isinstance(drawer, dict)
+                               or drawer.get("bit_generator") != "PCG64"):  # fmt: skip
+        raise ValueError(f"state['rules_rng']: got {drawer!r}, expected None or the state of a "
+                         "PCG64 generator (numpy's default_rng)")  # fmt: skip

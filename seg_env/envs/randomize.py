@@ -234,6 +234,9 @@ def context_of(randomization: Randomization, drawn: dict[str, dict[str, Any]]) -
                              f"{list(dist.values)} (not drawn by it)")  # fmt: skip
         if dist.kind == "uniform":
             low, high = dist.values
+            if not low <= value <= high:
+                raise ValueError(f"randomize.{section}.{name}: got {value!r}, expected a value "
+                                 f"in [{low}, {high}] (not drawn by it)")  # fmt: skip
             values.append((value - low) / (high - low) if high > low else 0.0)
         elif dist.kind == "choice":
             last = len(dist.values) - 1

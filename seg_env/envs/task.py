@@ -507,7 +507,9 @@ def info_of(info: dict[str, Any], i: int) -> dict[str, Any]:
 
 
 def info_list(info: dict[str, Any], n: int) -> list[dict[str, Any]]:
-    """``[info_of(info, i) for i in range(n)]``, one ``tolist`` per key instead of a numpy
-    scalar per key and env (what SB3's ``VecEnv`` hands on: a dict per env, every step)."""
+    """``[info_of(info, i) for i in range(n)]`` for an info of 1-D numeric (or Python-object)
+    arrays and nested dicts, as the native vector env's ``advance`` returns: one ``tolist``
+    per key instead of a numpy scalar per key and env (SB3's ``VecEnv`` hands on a dict per
+    env, every step). An object array holding numpy scalars keeps them as they are."""
     columns = {k: info_list(v, n) if isinstance(v, dict) else v.tolist() for k, v in info.items()}
     return [{k: column[i] for k, column in columns.items()} for i in range(n)]

@@ -341,12 +341,11 @@ class VibratoryBedVectorEnv(TaskAttributes, VectorEnv):
         (exact clones: the same actions give the same futures, for oracles).
         ``keep_stream=False``: copy ``k`` gets the stream
         :func:`seg_env.engine.rng.fork_streams` derives from the source's stream state and the
-        lattice index ``indices[k]``, and an ``np_random`` (and a ``randomize`` draws'
-        generator, when the source has one) seeded with that stream state, so that runs stay
-        reproducible; with ``stream_key`` every copy gets the one stream
-        derived from the source's stream state and that key instead (common random numbers
-        for candidates compared against each other, whatever lattices they sit in). The
-        forked envs' episode step counts start at 0.
+        lattice index ``indices[k]``, and an ``np_random`` (and, with ``randomize``, a draws'
+        generator) seeded with that stream state, so that runs stay reproducible; with
+        ``stream_key`` every copy gets the one stream derived from the source's stream state
+        and that key instead (common random numbers for candidates compared against each
+        other, whatever lattices they sit in). The forked envs' episode step counts start at 0.
         """
         check_env_state(state, self.scenario)
         rows = np.asarray(indices, np.int64).reshape(-1)
@@ -365,15 +364,12 @@ class VibratoryBedVectorEnv(TaskAttributes, VectorEnv):
             self._pending[rows] = stream.astype(object)
         self.beds.load(rows, state["engine"], stream, potential=float(state["potential"]))
         load_rules(self.beds, rows, state)
-        if "rules_rng" in state:  # the randomize draws: the source's, or one per new stream
-            saved = state["rules_rng"]
+        if self.randomize is not None:  # the draws: the source's, or one per new stream
             for k, i in enumerate(rows):
-                if saved is None:
-                    self._rules_rngs[i] = None
-                elif keep_stream:
-                    self._rules_rngs[i] = generator_from(saved)
-                else:
+                if not keep_stream:
                     self._rules_rngs[i] = np.random.default_rng([int(stream[k]), RANDOMIZE_KEY])
+                elif "rules_rng" in state:  # (a state saved before it was kept: as it was)
+                    self._rules_rngs[i] = generator_from(state["rules_rng"])
         self._elapsed[rows] = 0
         self._autoreset[rows] = False
         return self.beds.observations()[rows]

@@ -302,8 +302,8 @@ class VibratoryBedEnv(TaskAttributes, gym.Env):
         """Everything needed to continue this episode exactly: the engine state, the env's
         ``np_random``, the reward memory (``potential``), its rules and the generator of its
         ``randomize`` draws (so the next unseeded reset draws what it would have). The native
-        vector env's
-        ``get_state(i)`` returns the same form, and either env's ``set_state`` takes it."""
+        vector env's ``get_state(i)`` returns the same form, and either env's ``set_state``
+        takes it."""
         return env_state(self.beds, 0, self.np_random.bit_generator.state,
                          generator_state(self._rules_rng))  # fmt: skip
 

@@ -48,13 +48,7 @@ from seg_env.envs.beds import (
     load_rules,
     starting_state,
 )
-from seg_env.envs.randomize import (
-    RANDOMIZE_KEY,
-    generator_from,
-    generator_state,
-    next_generator,
-    parse_randomize,
-)
+from seg_env.envs.randomize import generator_from, generator_state, next_generator, parse_randomize
 from seg_env.envs.task import info_of, total_reward
 
 TASK_KWARGS = ("n_zones", "max_lift", "min_mean_lift", "energy_cost", "horizon", "n_bands",
@@ -366,8 +360,8 @@ class VibratoryBedVectorEnv(TaskAttributes, VectorEnv):
         load_rules(self.beds, rows, state)
         if self.randomize is not None:  # the draws: the source's, or one per new stream
             for k, i in enumerate(rows):
-                if not keep_stream:
-                    self._rules_rngs[i] = np.random.default_rng([int(stream[k]), RANDOMIZE_KEY])
+                if not keep_stream:  # as a reset seeded with the copy's stream state
+                    self._rules_rngs[i] = next_generator(None, int(stream[k]))
                 elif "rules_rng" in state:  # (a state saved before it was kept: as it was)
                     self._rules_rngs[i] = generator_from(state["rules_rng"])
         self._elapsed[rows] = 0

@@ -6,7 +6,9 @@ the same figures for a bare numba kernel that only reads every cell and its six 
 the same number of sub-steps, and the ratio of the two; the cycles/s of the first release's
 fall (the frozen copy `benchmarks/frozen/kernels_first_release.py`, rigid, `fall_jitter` 0.01)
 on the same bed, and today's default against it, on `fig14_medium` and `fig15_large`; the
-same for the paper's synchronous update. Rounds are interleaved; medians. Then the cold start:
+same for the paper's synchronous update; a cycle as run against the same cycle with its
+branches learnt (:func:`learnt_branches`), and what the ratio to the first release would be
+at that speed. Rounds are interleaved; medians. Then the cold start:
 a fresh process with an empty numba cache building `Simulation(...)` and running its first
 cycle; and a cycle of `fig14_medium` sub-step by sub-step (:func:`cycle_anatomy`).
 """
@@ -128,6 +130,20 @@ def measure(cycles: int, rounds: int, seed: int, fall: str | None = None,
     }
 
 
+def successive_states(n_states: int) -> tuple[Simulation, list[dict], np.ndarray, tuple]:
+    """A simulation of ``fig14_medium`` after 20 cycles, the states after each of its next
+    ``n_states`` cycles, its lift profile and the kernels' arguments on its live arrays."""
+    sim = Simulation("fig14_medium", seed=0)
+    sim.run(20)
+    states = []
+    for _ in range(n_states):
+        sim.run_cycle()
+        states.append(sim.get_state())
+    work = sim._work  # noqa: SLF001 (the kernels' scratch of this simulation)
+    args = kernel_args(sim.state, work, work.tables, sim.scenario.dynamics)
+    return sim, states, sim.default_lift(), args
+
+
 def cycle_anatomy(n_states: int = 40, repeats: int = 3) -> list[tuple]:
     """A cycle of ``fig14_medium`` (its wall-friction profile) sub-step by sub-step, from
     ``n_states`` successive states of a run: per sub-step index, how many of the cycles reach
@@ -135,15 +151,7 @@ def cycle_anatomy(n_states: int = 40, repeats: int = 3) -> list[tuple]:
     that many sub-steps (``max_substeps``), so that successive differences are each
     sub-step's cost (index 0: the lift and the call alone). Rows: ``(k, reached, awake,
     active, moved, us)``."""
-    sim = Simulation("fig14_medium", seed=0)
-    sim.run(20)
-    states = []
-    for _ in range(n_states):
-        sim.run_cycle()
-        states.append(sim.get_state())
-    lift = sim.default_lift()
-    work = sim._work  # noqa: SLF001 (the kernels' scratch of this simulation)
-    lat, tab, prm, scr = kernel_args(sim.state, work, work.tables, sim.scenario.dynamics)
+    sim, states, lift, (lat, tab, prm, scr) = successive_states(n_states)
     owner, counters, centre, kind, vdir, speed, rng = lat
     heads, tails, woken = queues(owner, tab)
     seen: dict[int, list[tuple[int, int, int]]] = {}
@@ -184,6 +192,31 @@ def cycle_anatomy(n_states: int = 40, repeats: int = 3) -> list[tuple]:
         a, n, m = np.mean(seen[k], axis=0)
         out.append((k, len(seen[k]), a, n, m, cut_off(k)))
     return out
+
+
+def learnt_branches(n_states: int = 40, repeats: int = 5) -> tuple[float, float]:
+    """The mean CPU time (µs) of a cycle of ``fig14_medium`` from each of ``n_states``
+    successive states of a run: as run (every state once per pass, the least of ``repeats``
+    passes) and with its branches learnt (every state ``repeats`` times in a row, the least).
+    Both run the same instructions on the same data, which sits in the caches either way; what
+    the repeats change is what the branch predictor has seen, so the gap estimates what
+    mispredicted branches cost a cycle, and the second time what a cycle that kept its
+    instructions could at best come to without them."""
+    sim, states, lift, args = successive_states(n_states)
+
+    def once(state: dict) -> float:
+        sim.set_state(state)
+        t0 = time.thread_time()
+        tap_cycle(lift, *args)
+        return time.thread_time() - t0
+
+    once(states[0])  # warm
+    as_run = np.full(n_states, np.inf)
+    for _ in range(repeats):
+        for i, state in enumerate(states):
+            as_run[i] = min(as_run[i], once(state))
+    learnt = np.array([min(once(state) for _ in range(repeats)) for state in states])
+    return float(as_run.mean()) * 1e6, float(learnt.mean()) * 1e6
 
 
 def print_anatomy(rows: list[tuple], repeats: int = 3) -> None:
@@ -248,6 +281,15 @@ def main() -> None:
         ("the synchronous update: sub-steps per cycle", f"{sync['substeps_per_cycle']:.1f}", ""),
         ("the synchronous update: engine / bare kernel", f"{sync['ratio']:.2f}x", ""),
     ]
+    as_run, learnt = learnt_branches()
+    rows += [
+        ("fig14_medium: a cycle as run, µs (40 states, each once per pass, least of 5)",
+         f"{as_run:.1f}", ""),
+        ("the same cycles with their branches learnt (each state 5 times in a row), µs",
+         f"{learnt:.1f}", ""),
+        ("today's default / the first release's, were every branch learnt (estimate)",
+         f"{m['vs_first_release'] * as_run / learnt:.2f}x", f"goal >= {GOAL_VS_FIRST_RELEASE}x"),
+    ]  # fmt: skip
     if not args.no_cold:
         rows.append(("cold start: Simulation + first cycle, empty cache (s)",
                      f"{cold_start():.1f}", f"<= {TARGET_COLD_S:.0f}"))  # fmt: skip

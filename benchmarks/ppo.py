@@ -2,7 +2,8 @@
 
 Timesteps/s of SB3's PPO with the default MLP on VibratoryMixing-v1 (16 envs, the zoo config
 of configs/agents/ppo.yml), and the share of the wall time spent stepping the envs: the native
-vector env's own step, and SB3's adapter around it.
+vector env's own step, and SB3's adapter around it; and how much faster the envs' step would
+have to be for the goal's share with the learner as it is.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ from seg_env.agents.ppo import load_hyperparams, make_vec, sb3_kwargs
 
 ENV_ID = "seg_env/VibratoryMixing-v1"
 TARGET = 1000  # timesteps/s on CPU
+GOAL_SHARE = 0.35  # the envs' share of the wall time
 
 
 def main() -> None:
@@ -55,7 +57,8 @@ def main() -> None:
         f"| PPO timesteps/s (MlpPolicy, {hyper['n_envs']} envs, CPU) | "
         f"{args.timesteps / wall:.0f} | >= {TARGET} |"
     )
-    print(f"| share of wall time stepping the envs | {stepping[0] / wall:.0%} | <= 35% (goal) |")
+    share = stepping[0] / wall
+    print(f"| share of wall time stepping the envs | {share:.0%} | <= {GOAL_SHARE:.0%} (goal) |")
     print(
         f"| of which the native vector env's step (engine, task, observations) | "
         f"{cycling[0] / wall:.0%} |  |"
@@ -64,6 +67,11 @@ def main() -> None:
         f"| of which SB3's adapter (per-env infos, resets at episode ends) | "
         f"{(stepping[0] - cycling[0]) / wall:.0%} |  |"
     )
+    # the learner's time is fixed by the config: the goal's share needs the envs' time cut
+    # from share / (1 - share) of it to goal / (1 - goal)
+    speedup = (share / (1 - share)) / (GOAL_SHARE / (1 - GOAL_SHARE))
+    print(f"| the env step speed-up the goal's share needs (the learner as it is) | "
+          f"{speedup:.1f}x |  |")  # fmt: skip
 
 
 if __name__ == "__main__":

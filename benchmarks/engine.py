@@ -8,9 +8,11 @@ fall (the frozen copy `benchmarks/frozen/kernels_first_release.py`, rigid, `fall
 on the same bed, and today's default against it, on `fig14_medium` and `fig15_large`; the
 same for the paper's synchronous update; a cycle as run against the same cycle with its
 branches learnt (:func:`learnt_branches`), and what the ratio to the first release would be
-at that speed. Rounds are interleaved; medians. Then the cold start:
-a fresh process with an empty numba cache building `Simulation(...)` and running its first
-cycle; and a cycle of `fig14_medium` sub-step by sub-step (:func:`cycle_anatomy`).
+at that speed. Rounds are interleaved; medians. Then the cold start: a fresh process with
+an empty numba cache building `Simulation(...)` and running its first cycle; and a cycle of
+`fig14_medium` sub-step by sub-step (:func:`cycle_anatomy`), with how often the bed falls
+back from the lift as one block and what moving such a block as one translation could save
+at most.
 """
 
 from __future__ import annotations
@@ -144,28 +146,43 @@ def successive_states(n_states: int) -> tuple[Simulation, list[dict], np.ndarray
     return sim, states, sim.default_lift(), args
 
 
-def cycle_anatomy(n_states: int = 40, repeats: int = 3) -> list[tuple]:
+def cycle_anatomy(n_states: int = 40, repeats: int = 3) -> tuple[list[tuple], tuple]:
     """A cycle of ``fig14_medium`` (its wall-friction profile) sub-step by sub-step, from
     ``n_states`` successive states of a run: per sub-step index, how many of the cycles reach
     it, the mean awake, active and moved particles, and the time of the cycle cut off after
     that many sub-steps (``max_substeps``), so that successive differences are each
     sub-step's cost (index 0: the lift and the call alone). Rows: ``(k, reached, awake,
-    active, moved, us)``."""
+    active, moved, us)``. Then the falls back from the lift: ``(states, blocks, near,
+    others, share)``: the cycles whose first sub-step moved every particle two rows straight
+    down (the bed falling as one block), those in which it moved every particle, most of them
+    so (``near``), the mean number in those that moved otherwise (a diagonal step, a roll),
+    and the share of all the cycles' time that the first sub-step of the ``near`` cycles
+    takes: what moving such a bed as one translation at no cost would save at most."""
     sim, states, lift, (lat, tab, prm, scr) = successive_states(n_states)
     owner, counters, centre, kind, vdir, speed, rng = lat
     heads, tails, woken = queues(owner, tab)
     seen: dict[int, list[tuple[int, int, int]]] = {}
-    for state in states:  # the counts, a sub-step at a time
+    block = np.zeros(n_states, bool)
+    near = np.zeros(n_states, bool)
+    others = np.zeros(n_states, int)
+    for i, state in enumerate(states):  # the counts, a sub-step at a time
         sim.set_state(state)
         rows = np.empty_like(lift)
         even_lift(lift, rng, rows)
         lift_bed(owner, centre, kind, vdir, speed, tab[0], tab[1], tab[6], rows, scr[4])
         scr[3][:] = 1
+        lifted = centre.copy()
         quiet, k = 0, 0
         while k < prm[5]:
             counters[1] += 1
             awake = int(scr[3].sum())
             n_active, n_moved = substep_any(lat, tab, prm, scr, counters[1], heads, tails, woken)
+            if k == 0:
+                placed = lifted[:, 0] >= 0
+                down2 = np.all(centre[placed] == lifted[placed] - (2, 0), axis=1)
+                block[i] = bool(down2.all())
+                near[i] = n_moved == int(placed.sum())
+                others[i] = int((~down2).sum())
             k += 1
             seen.setdefault(k, []).append((awake, n_active, n_moved))
             if n_active == 0:
@@ -174,8 +191,8 @@ def cycle_anatomy(n_states: int = 40, repeats: int = 3) -> list[tuple]:
             if quiet >= prm[4]:
                 break
 
-    def cut_off(k: int) -> float:
-        """The cut-off cycle's CPU time: per state the least of the repeats, then the mean."""
+    def cut_off(k: int) -> np.ndarray:
+        """The cut-off cycle's CPU time (µs) per state: the least of the repeats."""
         capped = (*prm[:5], k, *prm[6:])
         best = np.full(len(states), np.inf)
         for _ in range(repeats):
@@ -184,14 +201,21 @@ def cycle_anatomy(n_states: int = 40, repeats: int = 3) -> list[tuple]:
                 t0 = time.thread_time()
                 tap_cycle(lift, lat, tab, capped, scr)
                 best[i] = min(best[i], time.thread_time() - t0)
-        return float(best.mean()) * 1e6
+        return best * 1e6
 
     cut_off(1)  # warm
-    out = [(0, len(states), 0.0, 0.0, 0.0, cut_off(0))]
+    times = {0: cut_off(0)}
+    out = [(0, len(states), 0.0, 0.0, 0.0, float(times[0].mean()))]
     for k in sorted(seen):
         a, n, m = np.mean(seen[k], axis=0)
-        out.append((k, len(seen[k]), a, n, m, cut_off(k)))
-    return out
+        times[k] = cut_off(k)
+        out.append((k, len(seen[k]), a, n, m, float(times[k].mean())))
+    first = times[1] - times[0]
+    whole = times[max(seen)]
+    falls = (n_states, int(block.sum()), int(near.sum()),
+             float(others[near].mean()) if near.any() else 0.0,
+             float(first[near].sum() / whole.sum()))  # fmt: skip
+    return out, falls
 
 
 def learnt_branches(n_states: int = 40, repeats: int = 5) -> tuple[float, float]:
@@ -199,9 +223,9 @@ def learnt_branches(n_states: int = 40, repeats: int = 5) -> tuple[float, float]
     successive states of a run: as run (every state once per pass, the least of ``repeats``
     passes) and with its branches learnt (every state ``repeats`` times in a row, the least).
     Both run the same instructions on the same data, which sits in the caches either way; what
-    the repeats change is what the branch predictor has seen, so the gap estimates what
-    mispredicted branches cost a cycle, and the second time what a cycle that kept its
-    instructions could at best come to without them."""
+    the repeats change is what the core's predictors (of branches above all) have seen, so the
+    gap estimates what mispredictions cost a cycle, and the second time what a cycle that kept
+    its instructions could at best come to without them."""
     sim, states, lift, args = successive_states(n_states)
 
     def once(state: dict) -> float:
@@ -219,7 +243,7 @@ def learnt_branches(n_states: int = 40, repeats: int = 5) -> tuple[float, float]
     return float(as_run.mean()) * 1e6, float(learnt.mean()) * 1e6
 
 
-def print_anatomy(rows: list[tuple], repeats: int = 3) -> None:
+def print_anatomy(rows: list[tuple], falls: tuple, repeats: int = 3) -> None:
     print(
         f"\nA cycle of fig14_medium sub-step by sub-step ({rows[0][1]} successive states, the "
         "cycle cut off after k sub-steps; µs: the cut-off cycle's CPU time, the least of "
@@ -234,6 +258,15 @@ def print_anatomy(rows: list[tuple], repeats: int = 3) -> None:
         print(f"| {label} | {reached} | {awake:.0f} | {active:.0f} | {moved:.0f} | {us:.1f} | "
               f"{step} |")  # fmt: skip
         previous = us
+    n_states, blocks, near, others, share = falls
+    print(
+        f"\nThe fall back from the lift: in {blocks} of the {n_states} cycles the first "
+        f"sub-step moved every particle two rows straight down (the bed falling as one block). "
+        f"In {near} it moved every particle, a mean {others:.1f} of them otherwise (a diagonal "
+        f"step, a roll). Those {near} first sub-steps take {share:.0%} of the {n_states} "
+        f"cycles' time: what moving such a bed as one translation at no cost would save at "
+        f"most."
+    )
 
 
 def cold_start() -> float:
@@ -296,7 +329,7 @@ def main() -> None:
     print("| measure | value | target |\n| --- | ---: | --- |")
     for name, value, target in rows:
         print(f"| {name} | {value} | {target} |")
-    print_anatomy(cycle_anatomy())
+    print_anatomy(*cycle_anatomy())
 
 
 if __name__ == "__main__":

@@ -7,12 +7,12 @@ the same number of sub-steps, and the ratio of the two; the cycles/s of the firs
 fall (the frozen copy `benchmarks/frozen/kernels_first_release.py`, rigid, `fall_jitter` 0.01)
 on the same bed, and today's default against it, on `fig14_medium` and `fig15_large`; the
 same for the paper's synchronous update; a cycle as run against the same cycle with its
-branches learnt (:func:`learnt_branches`), and what the ratio to the first release would be
-at that speed. Rounds are interleaved; medians. Then the cold start: a fresh process with
-an empty numba cache building `Simulation(...)` and running its first cycle; and a cycle of
-`fig14_medium` sub-step by sub-step (:func:`cycle_anatomy`), with how often the bed falls
-back from the lift as one block and what moving such a block as one translation could save
-at most.
+state repeated so that its branches are learnt (:func:`learnt_branches`), and the ratio to
+the first release less what the repeats save (an estimate). Rounds are interleaved; medians.
+Then the cold start: a fresh process with an empty numba cache building `Simulation(...)` and
+running its first cycle; and a cycle of `fig14_medium` sub-step by sub-step
+(:func:`cycle_anatomy`), with how often the bed falls back from the lift as one block, and
+the share of the time that the first sub-steps take.
 """
 
 from __future__ import annotations
@@ -152,12 +152,14 @@ def cycle_anatomy(n_states: int = 40, repeats: int = 3) -> tuple[list[tuple], tu
     it, the mean awake, active and moved particles, and the time of the cycle cut off after
     that many sub-steps (``max_substeps``), so that successive differences are each
     sub-step's cost (index 0: the lift and the call alone). Rows: ``(k, reached, awake,
-    active, moved, us)``. Then the falls back from the lift: ``(states, blocks, near,
-    others, share)``: the cycles whose first sub-step moved every particle two rows straight
-    down (the bed falling as one block), those in which it moved every particle, most of them
-    so (``near``), the mean number in those that moved otherwise (a diagonal step, a roll),
-    and the share of all the cycles' time that the first sub-step of the ``near`` cycles
-    takes: what moving such a bed as one translation at no cost would save at most."""
+    active, moved, us)``. Then the falls back from the lift: ``(states, blocks, near, lifts,
+    others, by_intruder, share, share_all)``: the cycles whose first sub-step moved every
+    particle two rows straight down (the bed falling as one block); those in which it moved
+    every particle, most of them so (``near``), with their even lifts (least, most); the mean
+    number in those that moved otherwise (a diagonal step, a roll), and the fraction of these
+    that are intruders or have their centre within 4 rows and 4 columns of an intruder's; and
+    the share of all the cycles' time that the first sub-steps of the ``near`` cycles take, and
+    that all first sub-steps take."""
     sim, states, lift, (lat, tab, prm, scr) = successive_states(n_states)
     owner, counters, centre, kind, vdir, speed, rng = lat
     heads, tails, woken = queues(owner, tab)
@@ -165,6 +167,9 @@ def cycle_anatomy(n_states: int = 40, repeats: int = 3) -> tuple[list[tuple], tu
     block = np.zeros(n_states, bool)
     near = np.zeros(n_states, bool)
     others = np.zeros(n_states, int)
+    by_intruder = np.zeros(n_states, int)  # of the others: intruders, or within 4 cells of one
+    lifts: set[tuple[int, int]] = set()  # the even lifts (least, most) of the near cycles
+    intruders = np.flatnonzero(tab[1][kind] > 1)
     for i, state in enumerate(states):  # the counts, a sub-step at a time
         sim.set_state(state)
         rows = np.empty_like(lift)
@@ -179,10 +184,15 @@ def cycle_anatomy(n_states: int = 40, repeats: int = 3) -> tuple[list[tuple], tu
             n_active, n_moved = substep_any(lat, tab, prm, scr, counters[1], heads, tails, woken)
             if k == 0:
                 placed = lifted[:, 0] >= 0
-                down2 = np.all(centre[placed] == lifted[placed] - (2, 0), axis=1)
+                down2 = np.all(centre == lifted - (2, 0), axis=1)[placed]
                 block[i] = bool(down2.all())
-                near[i] = n_moved == int(placed.sum())
-                others[i] = int((~down2).sum())
+                near[i] = bool(np.any(centre != lifted, axis=1)[placed].all())
+                odd = np.flatnonzero(placed)[~down2]
+                others[i] = odd.size
+                gap = np.abs(lifted[odd, None, :] - lifted[None, intruders, :]).max(axis=2)
+                by_intruder[i] = int((gap <= 4).any(axis=1).sum())
+                if near[i]:
+                    lifts.add((int(rows.min()), int(rows.max())))
             k += 1
             seen.setdefault(k, []).append((awake, n_active, n_moved))
             if n_active == 0:
@@ -212,20 +222,21 @@ def cycle_anatomy(n_states: int = 40, repeats: int = 3) -> tuple[list[tuple], tu
         out.append((k, len(seen[k]), a, n, m, float(times[k].mean())))
     first = times[1] - times[0]
     whole = times[max(seen)]
-    falls = (n_states, int(block.sum()), int(near.sum()),
+    falls = (n_states, int(block.sum()), int(near.sum()), sorted(lifts),
              float(others[near].mean()) if near.any() else 0.0,
-             float(first[near].sum() / whole.sum()))  # fmt: skip
+             float(by_intruder[near].sum() / max(others[near].sum(), 1)),
+             float(first[near].sum() / whole.sum()), float(first.sum() / whole.sum()))  # fmt: skip
     return out, falls
 
 
 def learnt_branches(n_states: int = 40, repeats: int = 5) -> tuple[float, float]:
     """The mean CPU time (µs) of a cycle of ``fig14_medium`` from each of ``n_states``
     successive states of a run: as run (every state once per pass, the least of ``repeats``
-    passes) and with its branches learnt (every state ``repeats`` times in a row, the least).
-    Both run the same instructions on the same data, which sits in the caches either way; what
-    the repeats change is what the core's predictors (of branches above all) have seen, so the
-    gap estimates what mispredictions cost a cycle, and the second time what a cycle that kept
-    its instructions could at best come to without them."""
+    passes) and repeated (every state ``repeats`` times in a row, the least). Both run the
+    same instructions, each cycle after its state was copied in; a state run again finds the
+    core's predictors (of branches above all) trained on it, so the gap estimates what
+    mispredictions cost a cycle. An estimate, not a bound: the repeats may also train other
+    parts of the core, and need not remove every misprediction."""
     sim, states, lift, args = successive_states(n_states)
 
     def once(state: dict) -> float:
@@ -258,14 +269,15 @@ def print_anatomy(rows: list[tuple], falls: tuple, repeats: int = 3) -> None:
         print(f"| {label} | {reached} | {awake:.0f} | {active:.0f} | {moved:.0f} | {us:.1f} | "
               f"{step} |")  # fmt: skip
         previous = us
-    n_states, blocks, near, others, share = falls
+    n_states, blocks, near, lifts, others, by_intruder, share, share_all = falls
     print(
         f"\nThe fall back from the lift: in {blocks} of the {n_states} cycles the first "
         f"sub-step moved every particle two rows straight down (the bed falling as one block). "
-        f"In {near} it moved every particle, a mean {others:.1f} of them otherwise (a diagonal "
-        f"step, a roll). Those {near} first sub-steps take {share:.0%} of the {n_states} "
-        f"cycles' time: what moving such a bed as one translation at no cost would save at "
-        f"most."
+        f"In {near} (lifted {', '.join(f'({a}, {b})' for a, b in lifts)} rows, least and most) "
+        f"it moved every particle, a mean {others:.1f} of them otherwise (a diagonal step, a "
+        f"roll), {by_intruder:.0%} of these intruders or within 4 rows and columns of one. "
+        f"The first sub-steps of those {near} cycles take {share:.0%} of the {n_states} "
+        f"cycles' time, and all first sub-steps {share_all:.0%}."
     )
 
 
@@ -315,13 +327,16 @@ def main() -> None:
         ("the synchronous update: engine / bare kernel", f"{sync['ratio']:.2f}x", ""),
     ]
     as_run, learnt = learnt_branches()
+    # what the repeats save, taken off today's cycle as timed above (its Python included)
+    saved_s = (as_run - learnt) * 1e-6
+    estimate = (1 / m["first_release_cycles_per_s"]) / (1 / m["cycles_per_s"] - saved_s)
     rows += [
         ("fig14_medium: a cycle as run, µs (40 states, each once per pass, least of 5)",
          f"{as_run:.1f}", ""),
-        ("the same cycles with their branches learnt (each state 5 times in a row), µs",
+        ("the same cycles, each state 5 times in a row (its branches learnt), µs",
          f"{learnt:.1f}", ""),
-        ("today's default / the first release's, were every branch learnt (estimate)",
-         f"{m['vs_first_release'] * as_run / learnt:.2f}x", f"goal >= {GOAL_VS_FIRST_RELEASE}x"),
+        ("today's default / the first release's, less what the repeats save (estimate)",
+         f"{estimate:.2f}x", f"goal >= {GOAL_VS_FIRST_RELEASE}x"),
     ]  # fmt: skip
     if not args.no_cold:
         rows.append(("cold start: Simulation + first cycle, empty cache (s)",

@@ -67,11 +67,12 @@ def main() -> None:
         f"| of which SB3's adapter (per-env infos, resets at episode ends) | "
         f"{(stepping[0] - cycling[0]) / wall:.0%} |  |"
     )
-    # the learner's time is fixed by the config: the goal's share needs the envs' time cut
-    # from share / (1 - share) of it to goal / (1 - goal)
+    # the rest of the wall time (the learner's updates, the policy's forward passes in the
+    # rollouts, the buffer) does not depend on the envs: the goal's share needs the envs' time
+    # cut from share / (1 - share) of it to goal / (1 - goal)
     speedup = (share / (1 - share)) / (GOAL_SHARE / (1 - GOAL_SHARE))
-    print(f"| the env step speed-up the goal's share needs (the learner as it is) | "
-          f"{speedup:.1f}x |  |")  # fmt: skip
+    print(f"| the env step speed-up the goal's share needs (the rest as it is) | "
+          f"{f'{speedup:.1f}x' if share > GOAL_SHARE else 'none: met'} |  |")  # fmt: skip
 
 
 if __name__ == "__main__":

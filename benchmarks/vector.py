@@ -3,11 +3,11 @@
 Env-steps/s of VibratoryMixing-v1 (`features`, random actions) for N = 1, 4, 16, 64 envs:
 the native env on 1 and 2 numba threads, and a SyncVectorEnv of the same envs; the ratios;
 the native env at N = 16 on 2 threads against the engine's single-core cycles/s on the env's
-scenario with the lifts the same actions map to, and the ceiling that puts on the ratio to
-Sync (each thread at most at the engine's rate); the native env at N = 16 with
-``max_episode_steps=20`` under each autoreset mode against its NEXT_STEP rate (DISABLED's loop
-resets the finished envs through ``reset_mask`` after each step); and the resident memory of
-the native env before and after 10^5 env-steps.
+scenario with the lifts the same actions map to; the ceiling of the ratio to Sync at N = 16,
+were two threads twice one; the native env at N = 16 with ``max_episode_steps=20`` under
+each autoreset mode against its NEXT_STEP rate (DISABLED's loop resets the finished envs
+through ``reset_mask`` after each step); and the resident memory of the native env before and
+after 10^5 env-steps.
 """
 
 from __future__ import annotations
@@ -97,6 +97,7 @@ def main() -> None:
         "| N | native, 1 thread | native, 2 threads | sync | native 2 thr / sync "
         "| 2 thr / 1 thr |\n| ---: | ---: | ---: | ---: | ---: | ---: |"
     )
+    ceiling = alone = float("nan")  # at N = 16, below
     for n in (1, 4, 16, 64):
         native = gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="vector_entry_point")
         sync = gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="sync")
@@ -111,8 +112,9 @@ def main() -> None:
                 speeds[k] = max(speeds.get(k, 0.0), steps_per_s(native, args.env_steps, rng))
             speeds["sync"] = max(speeds.get("sync", 0.0), steps_per_s(sync, args.env_steps, rng))
         numba.set_num_threads(threads)
-        if n == 16:
-            sync16 = speeds["sync"]
+        if n == 16:  # no thread outruns one thread alone: the ratio's ceiling
+            ceiling = threads * speeds[1] / speeds["sync"]
+            alone = speeds[1] / speeds["sync"]
         print(
             f"| {n} | {speeds[1]:.0f} | {speeds[threads]:.0f} | {speeds['sync']:.0f} | "
             f"{speeds[threads] / speeds['sync']:.2f}x | {speeds[threads] / speeds[1]:.2f}x |"
@@ -122,6 +124,11 @@ def main() -> None:
     print(
         f"\ntargets: >= {TARGET_VS_SYNC}x sync at N = 16 (goal >= {GOAL_VS_SYNC}x); "
         f">= {TARGET_THREADS}x from 1 to 2 threads for N >= 16"
+    )
+    print(
+        f"ceiling of native N = 16 on {threads} threads / sync, were {threads} threads "
+        f"{threads}x one: {ceiling:.2f}x; the {GOAL_VS_SYNC}x goal needs native on 1 thread at "
+        f"{GOAL_VS_SYNC / threads:.2f}x sync or more (here {alone:.2f}x)"
     )
     scenario, flat_actions, lifts = env_lifts(ENV_ID, 6400)
     native = gym.make_vec(ENV_ID, num_envs=16, vectorization_mode="vector_entry_point")
@@ -138,20 +145,6 @@ def main() -> None:
     print(
         f"native N = 16 on {threads} threads / the engine on 1 core ({scenario.name}, the "
         f"same lifts): {sorted(ratios)[1]:.2f}x (target >= {TARGET_VS_ENGINE}x)"
-    )
-    # every thread steps its lattices at most at the engine's single-core rate, and Sync's env
-    # costs the engine's cycle plus its own work around it, so against Sync the native env
-    # reaches at most threads x (Sync's step / the engine's cycle); were the engine faster
-    # and Sync's own work the same, the goal needs a cycle of at most
-    # threads x (Sync's own work) / (goal - threads)
-    t_sync, t_engine = 1e6 / sync16, 1e6 / engine
-    ceiling = threads * t_sync / t_engine
-    needed = threads * (t_sync - t_engine) / (GOAL_VS_SYNC - threads)  # threads <= 2 here
-    print(
-        f"ceiling of native N = 16 on {threads} threads / sync (each thread at the engine's "
-        f"rate, nothing else): {ceiling:.2f}x; the {GOAL_VS_SYNC}x goal needs the engine's "
-        f"cycle at most {needed:.0f} µs (today {t_engine:.0f} µs; sync's env-step "
-        f"{t_sync:.0f} µs)"
     )
     native.close()
     autoreset_table(args.env_steps, rng)

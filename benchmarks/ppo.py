@@ -3,7 +3,7 @@
 Timesteps/s of SB3's PPO with the default MLP on VibratoryMixing-v1 (16 envs, the zoo config
 of configs/agents/ppo.yml), and the share of the wall time spent stepping the envs: the native
 vector env's own step, and SB3's adapter around it; and how much faster the envs' step would
-have to be for the goal's share with the learner as it is.
+have to be for the goal's share, the rest of PPO's time as it is.
 """
 
 from __future__ import annotations
